@@ -1,0 +1,326 @@
+//! The whole method in one place: normalise, estimate parameters, filter the normals
+//! (Algorithm 1), update the vertices (Sun et al.), map back — on the CPU or the GPU.
+//!
+//! [`denoise`] is the one-call entry point; [`Problem`] is the prepared mesh (topology and
+//! normalised geometry) that both backends and the parity tools share.
+
+use crate::error::{Error, Result};
+use crate::filter::{FilterParams, NormalFilter};
+use crate::mesh::Mesh;
+use crate::operators::{total_variation, Geometry, V3};
+use crate::params::{estimate, Estimate, Normalization};
+use crate::solver::SolverKind;
+use crate::topology::Topology;
+use std::time::Instant;
+
+/// Where the normal filter and the vertex update run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Backend {
+    /// f64 on the CPU (the reference).
+    #[default]
+    Cpu,
+    /// f32 WGSL compute shaders through wgpu; an error when no adapter exists.
+    Gpu,
+    /// The GPU when an adapter exists, else the CPU (the choice is reported).
+    Auto,
+}
+
+impl std::str::FromStr for Backend {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "cpu" => Ok(Backend::Cpu),
+            "gpu" => Ok(Backend::Gpu),
+            "auto" => Ok(Backend::Auto),
+            other => Err(Error::param("backend", format!("'{other}' is not one of cpu, gpu, auto"))),
+        }
+    }
+}
+
+/// Options of a denoising run. `None` for α or r means "estimate from the input".
+#[derive(Debug, Clone, PartialEq)]
+pub struct DenoiseOptions {
+    pub alpha: Option<f64>,
+    pub r: Option<f64>,
+    pub max_iterations: usize,
+    pub eps: f64,
+    pub vertex_iterations: usize,
+    pub solver: SolverKind,
+    pub backend: Backend,
+    pub cg_tolerance: f64,
+    pub cg_max_iterations: usize,
+}
+
+impl Default for DenoiseOptions {
+    fn default() -> Self {
+        let f = FilterParams::default();
+        DenoiseOptions {
+            alpha: None,
+            r: None,
+            max_iterations: f.max_iterations,
+            eps: f.eps,
+            vertex_iterations: 35,
+            solver: f.solver,
+            backend: Backend::Cpu,
+            cg_tolerance: f.cg_tolerance,
+            cg_max_iterations: f.cg_max_iterations,
+        }
+    }
+}
+
+impl DenoiseOptions {
+    /// Checks the options' domains (α, r, iteration counts) before any work.
+    pub fn validate(&self) -> Result<()> {
+        self.filter_params(1.0, 1.0).validate()?;
+        for (name, v) in [("alpha", self.alpha), ("r", self.r)] {
+            if let Some(v) = v {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(Error::param(name, format!("must be a finite number > 0, got {v}")));
+                }
+            }
+        }
+        if self.vertex_iterations == 0 {
+            return Err(Error::param("vertex-iters", "must be at least 1"));
+        }
+        Ok(())
+    }
+
+    /// The filter parameters with α and r filled in.
+    pub fn filter_params(&self, alpha: f64, r: f64) -> FilterParams {
+        FilterParams {
+            alpha,
+            r,
+            max_iterations: self.max_iterations,
+            eps: self.eps,
+            solver: self.solver,
+            cg_tolerance: self.cg_tolerance,
+            cg_max_iterations: self.cg_max_iterations,
+        }
+    }
+}
+
+/// A mesh prepared for filtering: connectivity, the normalised positions and geometry, and
+/// the noisy normals `N_in`.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    pub topology: Topology,
+    pub faces: Vec<[u32; 3]>,
+    /// Positions in the normalised frame.
+    pub positions: Vec<V3>,
+    pub normalization: Normalization,
+    pub geometry: Geometry,
+    /// Noisy face normals `N_in` (zero for degenerate faces).
+    pub normals_in: Vec<V3>,
+    /// Parameters estimated from the input (used where the options leave them open).
+    pub estimate: Estimate,
+}
+
+impl Problem {
+    /// Checks the mesh and prepares it. `context` (usually the file name) prefixes errors.
+    pub fn new(mesh: &Mesh, context: &str) -> Result<Self> {
+        if mesh.faces.is_empty() {
+            return Err(Error::invalid_mesh(context, "the mesh has no faces: nothing to denoise"));
+        }
+        let nv = mesh.positions.len();
+        for (i, f) in mesh.faces.iter().enumerate() {
+            if let Some(&v) = f.iter().find(|&&v| v as usize >= nv) {
+                return Err(Error::invalid_mesh(
+                    context,
+                    format!("face {i} uses vertex {v}, but there are only {nv} vertices"),
+                ));
+            }
+        }
+        if let Some(i) = mesh.positions.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+            return Err(Error::invalid_mesh(context, format!("vertex {i} has a non-finite coordinate")));
+        }
+        let (lo, hi) = mesh.bounding_box();
+        let normalization = Normalization::from_bbox(lo, hi);
+        let positions: Vec<V3> = mesh.positions.iter().map(|&p| normalization.forward(p)).collect();
+        let mut topology = Topology::new(nv, &mesh.faces);
+        let geometry = Geometry::new(&topology, &positions, &mesh.faces);
+        if geometry.n_degenerate_faces == mesh.faces.len() {
+            return Err(Error::invalid_mesh(
+                context,
+                "every face is degenerate (zero area): there are no normals to filter",
+            ));
+        }
+        let normals_in = geometry.normals.clone();
+        topology.orient_nonmanifold(&normals_in);
+        let tv = total_variation(&topology, &geometry, &normals_in);
+        let estimate = estimate(topology.edges.len(), tv);
+        Ok(Problem {
+            topology,
+            faces: mesh.faces.clone(),
+            positions,
+            normalization,
+            geometry,
+            normals_in,
+            estimate,
+        })
+    }
+
+    /// α and r for a run: the options' values where given, the estimate's otherwise.
+    pub fn parameters(&self, opts: &DenoiseOptions) -> (f64, f64) {
+        (opts.alpha.unwrap_or(self.estimate.alpha), opts.r.unwrap_or(self.estimate.r))
+    }
+}
+
+/// What a run did, for the summary line and `--json`.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct DenoiseReport {
+    pub n_vertices: usize,
+    pub n_faces: usize,
+    pub n_edges: usize,
+    pub n_boundary_edges: usize,
+    pub n_nonmanifold_edges: usize,
+    pub n_inconsistent_edges: usize,
+    pub n_degenerate_faces: usize,
+    pub n_unreferenced_vertices: usize,
+    pub n_components: usize,
+    /// `x = E / tvEnergy` of the input.
+    pub x: f64,
+    pub alpha: f64,
+    pub r: f64,
+    /// Whether α / r came from the estimate (true) or the user (false).
+    pub alpha_estimated: bool,
+    pub r_estimated: bool,
+    pub backend: String,
+    pub solver: String,
+    pub iterations: usize,
+    pub converged: bool,
+    /// `‖N^k − N^{k−1}‖²_V` at the last iteration.
+    pub final_change: f64,
+    pub cg_iterations: usize,
+    pub cg_max_residual: f64,
+    pub vertex_iterations: usize,
+    /// Seconds: preparing the mesh (topology, geometry, estimate).
+    pub prepare_seconds: f64,
+    /// Seconds: assembling/factoring the system (and GPU upload).
+    pub setup_seconds: f64,
+    /// Seconds: ALM iterations.
+    pub filter_seconds: f64,
+    /// Seconds: vertex update.
+    pub vertex_seconds: f64,
+}
+
+/// The result of a run: the denoised positions (input frame), the filtered normals and the
+/// report.
+#[derive(Debug, Clone)]
+pub struct Denoised {
+    pub positions: Vec<V3>,
+    pub normals: Vec<V3>,
+    pub report: DenoiseReport,
+}
+
+impl Denoised {
+    /// The input mesh with the denoised positions (faces and attributes unchanged).
+    pub fn into_mesh(self, input: &Mesh) -> Mesh {
+        Mesh {
+            positions: self.positions,
+            faces: input.faces.clone(),
+            attributes: input.attributes.clone(),
+        }
+    }
+}
+
+/// Denoises a mesh with the given options: the one-call entry point.
+///
+/// ```
+/// use tvdenoise::{denoise, DenoiseOptions, Mesh};
+/// // A unit square made of two triangles, one vertex lifted slightly.
+/// let mesh = Mesh::new(
+///     vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.01], [0.0, 1.0, 0.0]],
+///     vec![[0, 1, 2], [0, 2, 3]],
+/// );
+/// let out = denoise(&mesh, &DenoiseOptions::default()).unwrap();
+/// assert_eq!(out.n_vertices(), 4);
+/// ```
+pub fn denoise(mesh: &Mesh, opts: &DenoiseOptions) -> Result<Mesh> {
+    let problem = Problem::new(mesh, "mesh")?;
+    let out = run(&problem, opts, None, &mut |_| {})?;
+    Ok(out.into_mesh(mesh))
+}
+
+/// Runs the method on a prepared problem. `gpu` is the device to use for the GPU backend
+/// (one is opened when `None`); `progress(k)` is called after each ALM iteration.
+pub fn run(
+    problem: &Problem,
+    opts: &DenoiseOptions,
+    gpu: Option<&crate::gpu::GpuContext>,
+    progress: &mut dyn FnMut(usize),
+) -> Result<Denoised> {
+    opts.validate()?;
+    let (alpha, r) = problem.parameters(opts);
+    let params = opts.filter_params(alpha, r);
+    params.validate()?;
+    let topo = &problem.topology;
+    let mut report = DenoiseReport {
+        n_vertices: topo.n_vertices,
+        n_faces: topo.n_faces,
+        n_edges: topo.edges.len(),
+        n_boundary_edges: topo.n_boundary_edges,
+        n_nonmanifold_edges: topo.n_nonmanifold_edges,
+        n_inconsistent_edges: topo.n_inconsistent_edges,
+        n_degenerate_faces: problem.geometry.n_degenerate_faces,
+        n_unreferenced_vertices: topo.n_unreferenced_vertices(),
+        n_components: topo.n_components,
+        x: problem.estimate.x,
+        alpha,
+        r,
+        alpha_estimated: opts.alpha.is_none(),
+        r_estimated: opts.r.is_none(),
+        vertex_iterations: opts.vertex_iterations,
+        ..Default::default()
+    };
+    let use_gpu = match opts.backend {
+        Backend::Cpu => false,
+        Backend::Gpu => true,
+        Backend::Auto => gpu.is_some() || crate::gpu::GpuContext::new().is_ok(),
+    };
+    let (normals, mut positions, filter) = if use_gpu {
+        let owned;
+        let ctx = match gpu {
+            Some(c) => c,
+            None => {
+                owned = crate::gpu::GpuContext::new()?;
+                &owned
+            }
+        };
+        report.backend = format!("gpu: {}", ctx.describe());
+        report.solver = "cg (f32, GPU)".into();
+        let out = crate::gpu::run_problem(ctx, problem, &params, opts.vertex_iterations, progress)?;
+        report.vertex_seconds = out.vertex_seconds;
+        (out.normals, out.positions, out.filter)
+    } else {
+        report.backend = "cpu".into();
+        report.solver = match params.solver {
+            SolverKind::Cholesky => "cholesky (faer, AMD)".into(),
+            SolverKind::Cg => "cg (Jacobi, f64)".into(),
+        };
+        let mut filter = NormalFilter::new(topo, &problem.geometry, params)?;
+        let (normals, f) = filter.run(&problem.normals_in, |k| progress(k))?;
+        let t = Instant::now();
+        let mut positions = problem.positions.clone();
+        crate::vertex_update::update_vertices(topo, &problem.faces, &normals, &mut positions, opts.vertex_iterations);
+        report.vertex_seconds = t.elapsed().as_secs_f64();
+        (normals, positions, f)
+    };
+    report.iterations = filter.iterations;
+    report.converged = filter.converged;
+    report.final_change = filter.final_change;
+    report.cg_iterations = filter.cg_iterations;
+    report.cg_max_residual = filter.cg_max_residual;
+    report.setup_seconds = filter.setup_seconds;
+    report.filter_seconds = filter.iterate_seconds;
+    if positions.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
+        return Err(Error::solver("the vertex update produced non-finite positions"));
+    }
+    for p in positions.iter_mut() {
+        *p = problem.normalization.inverse(*p);
+    }
+    Ok(Denoised {
+        positions,
+        normals,
+        report,
+    })
+}

@@ -1,0 +1,278 @@
+//! Normal filtering by weighted vectorial TV (eq. 8), minimised with the augmented
+//! Lagrangian method of Sec. 4.2 (Algorithm 1), in f64 on the CPU.
+//!
+//! One iteration `k`, with λ and p living on the jump edges:
+//! 1. N-subproblem (eq. 14): solve `(α S + r Dᵀ L D) N = α S N_in + Dᵀ L (λ + r p)`, then
+//!    normalise every face normal ([`crate::solver`]).
+//! 2. Weights (eq. 9) from the current N: `w_e = exp(−‖[N]_e‖⁴)` ([`weights`]).
+//! 3. p-subproblem (eq. 15), edge by edge: shrinkage of `v_e = [N]_e − λ_e / r` by `w_e / r`
+//!    ([`shrink`]).
+//! 4. Multiplier: `λ ← λ + r (p − D N)` ([`update_multiplier`]).
+//! 5. Stop when `‖N^k − N^{k−1}‖²_V < ε` or after `K` iterations.
+//!
+//! Initialisation: λ = 0, p = 0, N^{-1} = 0. Each step is a free function so that the GPU
+//! kernels can be checked against it one by one.
+
+use crate::error::{Error, Result};
+use crate::operators::{self, dist2_v, jump, norm, transpose_jump_weighted, Geometry, V3};
+use crate::solver::{CgSolver, CholeskySolver, NSolver, SolveStats, SolverKind, SystemMatrix};
+use crate::topology::Topology;
+use rayon::prelude::*;
+
+/// Parameters of Algorithm 1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterParams {
+    /// Fidelity weight α of eq. (8) (units 1/length: set for the normalised mesh).
+    pub alpha: f64,
+    /// Penalty r of the augmented Lagrangian (eq. 11).
+    pub r: f64,
+    /// Iteration cap K (the paper: 70).
+    pub max_iterations: usize,
+    /// Stopping threshold ε on `‖N^k − N^{k−1}‖²_V` (the paper: 1e-5).
+    pub eps: f64,
+    /// N-subproblem solver.
+    pub solver: SolverKind,
+    /// CG relative residual target per channel.
+    pub cg_tolerance: f64,
+    /// CG iteration cap per solve.
+    pub cg_max_iterations: usize,
+}
+
+impl Default for FilterParams {
+    fn default() -> Self {
+        FilterParams {
+            alpha: 100.0,
+            r: 0.1,
+            max_iterations: 70,
+            eps: 1e-5,
+            solver: SolverKind::Cg,
+            cg_tolerance: 1e-6,
+            cg_max_iterations: 500,
+        }
+    }
+}
+
+impl FilterParams {
+    /// Checks every value's domain before any work starts.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.alpha.is_finite() && self.alpha > 0.0) {
+            return Err(Error::param("alpha", format!("must be a finite number > 0, got {}", self.alpha)));
+        }
+        if !(self.r.is_finite() && self.r > 0.0) {
+            return Err(Error::param("r", format!("must be a finite number > 0, got {}", self.r)));
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::param("max-iters", "must be at least 1"));
+        }
+        if !(self.eps.is_finite() && self.eps >= 0.0) {
+            return Err(Error::param("eps", format!("must be a finite number >= 0, got {}", self.eps)));
+        }
+        if !(self.cg_tolerance.is_finite() && self.cg_tolerance > 0.0 && self.cg_tolerance < 1.0) {
+            return Err(Error::param("cg-tol", format!("must be in (0, 1), got {}", self.cg_tolerance)));
+        }
+        if self.cg_max_iterations == 0 {
+            return Err(Error::param("cg-max-iters", "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// What the filter did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FilterReport {
+    /// ALM iterations done.
+    pub iterations: usize,
+    /// `‖N^k − N^{k−1}‖²_V` at the last iteration.
+    pub final_change: f64,
+    /// True when the stopping rule (not the cap K) ended the loop.
+    pub converged: bool,
+    /// CG iterations over all solves (0 for Cholesky).
+    pub cg_iterations: usize,
+    /// Largest CG relative residual seen at the end of a solve.
+    pub cg_max_residual: f64,
+    /// Seconds spent assembling and factoring (or preparing) the solver.
+    pub setup_seconds: f64,
+    /// Seconds spent in the ALM iterations.
+    pub iterate_seconds: f64,
+}
+
+/// Weights of eq. (9) from jumps: `w_e = exp(−‖[N]_e‖⁴)`.
+pub fn weights(jumps: &[V3]) -> Vec<f64> {
+    jumps
+        .par_iter()
+        .map(|j| {
+            let n2 = j[0] * j[0] + j[1] * j[1] + j[2] * j[2];
+            (-(n2 * n2)).exp()
+        })
+        .collect()
+}
+
+/// The p-subproblem (eq. 15) edge by edge: with `v = [N]_e − λ_e / r`,
+/// `p_e = (1 − w_e / (r ‖v‖)) v` if `‖v‖ > w_e / r`, else 0.
+pub fn shrink(jumps: &[V3], lambda: &[V3], w: &[f64], r: f64) -> Vec<V3> {
+    jumps
+        .par_iter()
+        .zip(lambda)
+        .zip(w)
+        .map(|((j, l), &we)| {
+            let v = [j[0] - l[0] / r, j[1] - l[1] / r, j[2] - l[2] / r];
+            let nv = norm(v);
+            let t = we / r;
+            if nv > t {
+                let s = 1.0 - t / nv;
+                [s * v[0], s * v[1], s * v[2]]
+            } else {
+                [0.0; 3]
+            }
+        })
+        .collect()
+}
+
+/// The multiplier update `λ ← λ + r (p − D N)`.
+pub fn update_multiplier(lambda: &mut [V3], p: &[V3], jumps: &[V3], r: f64) {
+    lambda
+        .par_iter_mut()
+        .zip(p)
+        .zip(jumps)
+        .for_each(|((l, p), j)| {
+            for c in 0..3 {
+                l[c] += r * (p[c] - j[c]);
+            }
+        });
+}
+
+/// The right-hand side of the N-subproblem: `α S N_in + Dᵀ L (λ + r p)`.
+pub fn rhs(
+    topo: &Topology,
+    geom: &Geometry,
+    n_in: &[V3],
+    lambda: &[V3],
+    p: &[V3],
+    alpha: f64,
+    r: f64,
+) -> Vec<V3> {
+    let q: Vec<V3> = lambda
+        .par_iter()
+        .zip(p)
+        .map(|(l, p)| [l[0] + r * p[0], l[1] + r * p[1], l[2] + r * p[2]])
+        .collect();
+    let mut b = transpose_jump_weighted(topo, &geom.jump_lengths, &q);
+    b.par_iter_mut()
+        .zip(n_in)
+        .zip(&geom.areas)
+        .for_each(|((b, n), &s)| {
+            for c in 0..3 {
+                b[c] += alpha * s * n[c];
+            }
+        });
+    b
+}
+
+/// Normalises every row to unit length; a (near) zero row stays zero (a degenerate face
+/// with no neighbours has no direction to take).
+pub fn normalize(n: &mut [V3]) {
+    n.par_iter_mut().for_each(|v| {
+        let l = norm(*v);
+        if l > 1e-300 && l.is_finite() {
+            *v = [v[0] / l, v[1] / l, v[2] / l];
+        } else {
+            *v = [0.0; 3];
+        }
+    });
+}
+
+/// The state of Algorithm 1 between iterations.
+#[derive(Debug, Clone)]
+pub struct AlmState {
+    pub normals: Vec<V3>,
+    pub lambda: Vec<V3>,
+    pub p: Vec<V3>,
+}
+
+/// A stateful normal filter over one mesh: the system is assembled and the solver prepared
+/// (factored) once, and then reused for every iteration (and every call of [`run`](Self::run)
+/// with the same α and r).
+pub struct NormalFilter<'a> {
+    topo: &'a Topology,
+    geom: &'a Geometry,
+    params: FilterParams,
+    solver: Box<dyn NSolver + 'a>,
+    setup_seconds: f64,
+}
+
+impl<'a> NormalFilter<'a> {
+    /// Assembles `α S + r Dᵀ L D` and prepares the chosen solver.
+    pub fn new(topo: &'a Topology, geom: &'a Geometry, params: FilterParams) -> Result<Self> {
+        params.validate()?;
+        let t0 = std::time::Instant::now();
+        let a = SystemMatrix::assemble(topo, geom, params.alpha, params.r);
+        let solver: Box<dyn NSolver> = match params.solver {
+            SolverKind::Cholesky => Box::new(CholeskySolver::new(&a)?),
+            SolverKind::Cg => Box::new(CgSolver::new(a, params.cg_tolerance, params.cg_max_iterations)),
+        };
+        Ok(NormalFilter {
+            topo,
+            geom,
+            params,
+            solver,
+            setup_seconds: t0.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// Initial state: λ = 0, p = 0, N = N_in (the warm start of the first CG solve).
+    pub fn initial_state(&self, n_in: &[V3]) -> AlmState {
+        let e = self.topo.jump_edges.len();
+        AlmState {
+            normals: n_in.to_vec(),
+            lambda: vec![[0.0; 3]; e],
+            p: vec![[0.0; 3]; e],
+        }
+    }
+
+    /// One ALM iteration in place; returns `‖N^k − N^{k−1}‖²_V` and the solve's stats.
+    pub fn step(&mut self, n_in: &[V3], state: &mut AlmState, first: bool) -> Result<(f64, SolveStats)> {
+        let (alpha, r) = (self.params.alpha, self.params.r);
+        let b = rhs(self.topo, self.geom, n_in, &state.lambda, &state.p, alpha, r);
+        let previous = state.normals.clone();
+        let stats = self.solver.solve(&b, &mut state.normals)?;
+        normalize(&mut state.normals);
+        let jumps = jump(self.topo, &state.normals);
+        let w = weights(&jumps);
+        state.p = shrink(&jumps, &state.lambda, &w, r);
+        update_multiplier(&mut state.lambda, &state.p, &jumps, r);
+        // N^{-1} = 0, so the first change is ‖N^0‖²_V.
+        let change = if first {
+            operators::inner_v(self.geom, &state.normals, &state.normals)
+        } else {
+            dist2_v(self.geom, &state.normals, &previous)
+        };
+        Ok((change, stats))
+    }
+
+    /// Runs Algorithm 1 from `n_in`; `progress(k)` is called after each iteration.
+    pub fn run(&mut self, n_in: &[V3], mut progress: impl FnMut(usize)) -> Result<(Vec<V3>, FilterReport)> {
+        let t0 = std::time::Instant::now();
+        let mut state = self.initial_state(n_in);
+        let mut report = FilterReport {
+            setup_seconds: self.setup_seconds,
+            ..Default::default()
+        };
+        for k in 0..self.params.max_iterations {
+            let (change, stats) = self.step(n_in, &mut state, k == 0)?;
+            report.iterations = k + 1;
+            report.final_change = change;
+            report.cg_iterations += stats.iterations;
+            report.cg_max_residual = report.cg_max_residual.max(stats.relative_residual);
+            progress(k + 1);
+            if !change.is_finite() {
+                return Err(Error::solver("the normal filter diverged (non-finite normals)"));
+            }
+            if change < self.params.eps {
+                report.converged = true;
+                break;
+            }
+        }
+        report.iterate_seconds = t0.elapsed().as_secs_f64();
+        Ok((state.normals, report))
+    }
+}

@@ -1,0 +1,28 @@
+//! # tvdenoise
+//!
+//! Feature-preserving mesh denoising after Zhang, Wu, Zhang and Deng, "Variational Mesh
+//! Denoising Using Total Variation and Piecewise Constant Function Space", IEEE TVCG 2015.
+//!
+//! Two stages:
+//! 1. [`filter`]: the face normals are filtered by minimising a weighted vectorial total
+//!    variation (eq. 8) with an augmented Lagrangian method (Algorithm 1);
+//! 2. [`vertex_update`]: the vertices are moved to fit the filtered normals (Sun et al. 2007).
+//!
+//! The CPU path (f64) is the reference; [`gpu`] runs the same iteration in WGSL compute
+//! shaders through `wgpu`.
+pub mod denoise;
+pub mod error;
+pub mod filter;
+pub mod gpu;
+pub mod mesh;
+pub mod metrics;
+pub mod noise;
+pub mod operators;
+pub mod params;
+pub mod solver;
+pub mod topology;
+pub mod vertex_update;
+
+pub use error::{Error, Result};
+pub use denoise::{denoise, Backend, DenoiseOptions, DenoiseReport};
+pub use mesh::Mesh;

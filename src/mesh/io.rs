@@ -1,0 +1,1 @@
+//! Reading and writing OBJ, OFF and PLY (placeholder; being written).

@@ -1,0 +1,302 @@
+//! The N-subproblem of Algorithm 1 (eq. 14) as a linear system.
+//!
+//! Setting the gradient of (14) to zero gives, for the three channels at once,
+//!
+//! ```text
+//! (α S + r Dᵀ L D) N = α S N_in + Dᵀ L (λ + r p)
+//! ```
+//!
+//! The matrix depends on α, r and the geometry only, so it is assembled once per run
+//! ([`SystemMatrix`]) and either factored once ([`CholeskySolver`], the paper's choice: a sparse
+//! LLᵀ with an approximate-minimum-degree ordering from `faer`) or solved by a warm-started
+//! Jacobi-preconditioned conjugate gradient ([`CgSolver`]) that mirrors the GPU kernels
+//! step for step.
+//!
+//! Why faer for the factorisation: nalgebra-sparse's `CscCholesky` has no fill-reducing
+//! ordering (measured at 100k faces: 4.1 s and 645 MB to factor), faer's AMD-ordered LLᵀ
+//! took 0.15 s and 99 MB. nalgebra-sparse still holds the assembled matrix (CSR), which is
+//! what the CG and the GPU upload use.
+
+use crate::error::{Error, Result};
+use crate::operators::{Geometry, V3};
+use crate::topology::Topology;
+use nalgebra_sparse::{CooMatrix, CsrMatrix};
+use rayon::prelude::*;
+
+/// `A = α S + r Dᵀ L D`, symmetric positive definite, in CSR form with sorted columns.
+#[derive(Debug, Clone)]
+pub struct SystemMatrix {
+    pub csr: CsrMatrix<f64>,
+    /// The diagonal of `A` (the Jacobi preconditioner is its inverse).
+    pub diagonal: Vec<f64>,
+}
+
+impl SystemMatrix {
+    /// Assembles `α S + r Dᵀ L D` for the given topology and geometry.
+    pub fn assemble(topo: &Topology, geom: &Geometry, alpha: f64, r: f64) -> Self {
+        let n = topo.n_faces;
+        let mut coo = CooMatrix::new(n, n);
+        for (f, &s) in geom.areas.iter().enumerate() {
+            coo.push(f, f, alpha * s);
+        }
+        for (e, &l) in topo.jump_edges.iter().zip(&geom.jump_lengths) {
+            let (a, b) = (e.faces[0] as usize, e.faces[1] as usize);
+            let w = r * l;
+            coo.push(a, a, w);
+            coo.push(b, b, w);
+            coo.push(a, b, -e.sign * w);
+            coo.push(b, a, -e.sign * w);
+        }
+        let csr = CsrMatrix::from(&coo);
+        let mut diagonal = vec![0.0; n];
+        for (row, d) in diagonal.iter_mut().enumerate() {
+            let lane = csr.row(row);
+            if let Ok(k) = lane.col_indices().binary_search(&row) {
+                *d = lane.values()[k];
+            }
+        }
+        SystemMatrix { csr, diagonal }
+    }
+
+    /// Number of rows (faces).
+    pub fn n(&self) -> usize {
+        self.csr.nrows()
+    }
+
+    /// `y = A x` for three channels at once, rows in parallel.
+    pub fn mul(&self, x: &[V3], y: &mut [V3]) {
+        let offsets = self.csr.row_offsets();
+        let cols = self.csr.col_indices();
+        let vals = self.csr.values();
+        y.par_iter_mut()
+            .with_min_len(1024)
+            .enumerate()
+            .for_each(|(i, yi)| {
+                let mut acc = [0.0; 3];
+                for k in offsets[i]..offsets[i + 1] {
+                    let (v, xj) = (vals[k], x[cols[k]]);
+                    acc[0] += v * xj[0];
+                    acc[1] += v * xj[1];
+                    acc[2] += v * xj[2];
+                }
+                *yi = acc;
+            });
+    }
+}
+
+/// What one solve did.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SolveStats {
+    /// CG iterations (0 for a direct solve).
+    pub iterations: usize,
+    /// Largest relative residual `‖b − A x‖ / ‖b‖` over the three channels, when measured.
+    pub relative_residual: f64,
+}
+
+/// A solver for the fixed N-subproblem matrix with three right-hand sides.
+pub trait NSolver: Send {
+    /// Solves `A x = b`; `x` holds the warm start on entry (ignored by direct solvers).
+    fn solve(&mut self, b: &[V3], x: &mut [V3]) -> Result<SolveStats>;
+}
+
+/// Which N-subproblem solver to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SolverKind {
+    /// Sparse LLᵀ with AMD ordering, factored once (exact; the paper's choice).
+    Cholesky,
+    /// Warm-started Jacobi-preconditioned CG (mirrors the GPU path).
+    #[default]
+    Cg,
+}
+
+impl std::str::FromStr for SolverKind {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "cholesky" => Ok(SolverKind::Cholesky),
+            "cg" => Ok(SolverKind::Cg),
+            other => Err(Error::param(
+                "solver",
+                format!("'{other}' is not one of cholesky, cg"),
+            )),
+        }
+    }
+}
+
+/// The exact reference: `A = L Lᵀ` factored once with an approximate-minimum-degree ordering.
+pub struct CholeskySolver {
+    llt: faer::sparse::linalg::solvers::Llt<usize, f64>,
+    n: usize,
+}
+
+impl CholeskySolver {
+    /// Factors `a` (its lower triangle is read).
+    pub fn new(a: &SystemMatrix) -> Result<Self> {
+        use faer::sparse::{SparseColMat, Triplet};
+        let n = a.n();
+        let mut triplets = Vec::with_capacity(a.csr.nnz() / 2 + n);
+        for (row, col, &v) in a.csr.triplet_iter() {
+            // CSR of a symmetric matrix read as CSC: entry (row, col) with col <= row is in
+            // the lower triangle.
+            if col <= row {
+                triplets.push(Triplet::new(row, col, v));
+            }
+        }
+        let mat = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
+            .map_err(|e| Error::solver(format!("could not build the sparse matrix: {e:?}")))?;
+        drop(triplets);
+        let llt = mat.sp_cholesky(faer::Side::Lower).map_err(|e| {
+            Error::solver(format!(
+                "Cholesky factorisation failed ({e:?}): the N-subproblem matrix is not positive definite"
+            ))
+        })?;
+        Ok(CholeskySolver { llt, n })
+    }
+}
+
+impl NSolver for CholeskySolver {
+    fn solve(&mut self, b: &[V3], x: &mut [V3]) -> Result<SolveStats> {
+        use faer::linalg::solvers::Solve;
+        let mut rhs = faer::Mat::<f64>::from_fn(self.n, 3, |i, c| b[i][c]);
+        self.llt.solve_in_place(rhs.as_mut());
+        for (i, xi) in x.iter_mut().enumerate() {
+            *xi = [rhs[(i, 0)], rhs[(i, 1)], rhs[(i, 2)]];
+        }
+        Ok(SolveStats::default())
+    }
+}
+
+/// Warm-started Jacobi-preconditioned CG over the three channels at once.
+///
+/// Each channel has its own step lengths and stops on its own, when
+/// `‖b_c − A x_c‖ ≤ tol · ‖b_c‖`; the loop ends when every channel has. This is the
+/// algorithm the GPU runs (`shaders/cg_*.wgsl`), kept in f64 here as the reference.
+pub struct CgSolver {
+    a: SystemMatrix,
+    inv_diag: Vec<f64>,
+    /// Relative residual target per channel.
+    pub tolerance: f64,
+    /// Iteration cap per solve.
+    pub max_iterations: usize,
+    r: Vec<V3>,
+    z: Vec<V3>,
+    p: Vec<V3>,
+    q: Vec<V3>,
+}
+
+impl CgSolver {
+    /// A solver over `a` with relative tolerance `tolerance`.
+    pub fn new(a: SystemMatrix, tolerance: f64, max_iterations: usize) -> Self {
+        let n = a.n();
+        let inv_diag = a
+            .diagonal
+            .iter()
+            .map(|&d| if d > 0.0 { 1.0 / d } else { 1.0 })
+            .collect();
+        CgSolver {
+            a,
+            inv_diag,
+            tolerance,
+            max_iterations,
+            r: vec![[0.0; 3]; n],
+            z: vec![[0.0; 3]; n],
+            p: vec![[0.0; 3]; n],
+            q: vec![[0.0; 3]; n],
+        }
+    }
+}
+
+/// Per-channel dot products `Σ_i a_i[c] b_i[c]`.
+fn dot3(a: &[V3], b: &[V3]) -> V3 {
+    a.par_iter()
+        .with_min_len(4096)
+        .zip(b)
+        .map(|(x, y)| [x[0] * y[0], x[1] * y[1], x[2] * y[2]])
+        .reduce(|| [0.0; 3], |s, t| [s[0] + t[0], s[1] + t[1], s[2] + t[2]])
+}
+
+impl NSolver for CgSolver {
+    fn solve(&mut self, b: &[V3], x: &mut [V3]) -> Result<SolveStats> {
+        let tol2 = self.tolerance * self.tolerance;
+        let bb = dot3(b, b);
+        // r = b − A x
+        self.a.mul(x, &mut self.q);
+        self.r
+            .par_iter_mut()
+            .zip(b)
+            .zip(&self.q)
+            .for_each(|((r, b), q)| *r = [b[0] - q[0], b[1] - q[1], b[2] - q[2]]);
+        let inv = &self.inv_diag;
+        self.z
+            .par_iter_mut()
+            .zip(&self.r)
+            .zip(inv)
+            .for_each(|((z, r), d)| *z = [r[0] * d, r[1] * d, r[2] * d]);
+        self.p.copy_from_slice(&self.z);
+        let mut rz = dot3(&self.r, &self.z);
+        let mut rr = dot3(&self.r, &self.r);
+        let mut active = [true; 3];
+        let mut iterations = 0;
+        loop {
+            for c in 0..3 {
+                if rr[c] <= tol2 * bb[c] || bb[c] == 0.0 {
+                    active[c] = false;
+                }
+            }
+            if !active.iter().any(|&a| a) || iterations >= self.max_iterations {
+                break;
+            }
+            self.a.mul(&self.p, &mut self.q);
+            let pq = dot3(&self.p, &self.q);
+            let mut step = [0.0; 3];
+            for c in 0..3 {
+                if active[c] && pq[c] > 0.0 {
+                    step[c] = rz[c] / pq[c];
+                }
+            }
+            x.par_iter_mut()
+                .zip(&mut self.r)
+                .zip(&self.p)
+                .zip(&self.q)
+                .for_each(|(((x, r), p), q)| {
+                    for c in 0..3 {
+                        x[c] += step[c] * p[c];
+                        r[c] -= step[c] * q[c];
+                    }
+                });
+            self.z
+                .par_iter_mut()
+                .zip(&self.r)
+                .zip(inv)
+                .for_each(|((z, r), d)| *z = [r[0] * d, r[1] * d, r[2] * d]);
+            let rz_new = dot3(&self.r, &self.z);
+            rr = dot3(&self.r, &self.r);
+            let mut beta = [0.0; 3];
+            for c in 0..3 {
+                if active[c] && rz[c] > 0.0 {
+                    beta[c] = rz_new[c] / rz[c];
+                }
+            }
+            self.p
+                .par_iter_mut()
+                .zip(&self.z)
+                .for_each(|(p, z)| {
+                    for c in 0..3 {
+                        p[c] = z[c] + beta[c] * p[c];
+                    }
+                });
+            rz = rz_new;
+            iterations += 1;
+        }
+        let relative_residual = (0..3)
+            .map(|c| if bb[c] > 0.0 { (rr[c] / bb[c]).sqrt() } else { 0.0 })
+            .fold(0.0, f64::max);
+        if !relative_residual.is_finite() {
+            return Err(Error::solver("CG produced a non-finite residual"));
+        }
+        Ok(SolveStats {
+            iterations,
+            relative_residual,
+        })
+    }
+}
