@@ -24,9 +24,9 @@ fn vs_main(v: VertexIn) -> VertexOut {
 
 // Light grey surface; a directional light from the upper left, slightly in front of the
 // viewer, plus ambient.
-const BASE: vec3<f32> = vec3<f32>(0.80, 0.80, 0.82);
+const BASE: vec3<f32> = vec3<f32>(0.85, 0.85, 0.87);
 const LIGHT: vec3<f32> = vec3<f32>(-0.35, 0.55, 0.76);
-const AMBIENT: f32 = 0.22;
+const AMBIENT: f32 = 0.30;
 
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {

@@ -107,6 +107,9 @@ pub struct Problem {
     pub faces: Vec<[u32; 3]>,
     /// Positions in the normalised frame.
     pub positions: Vec<V3>,
+    /// Positions as given (the output adds the scaled displacement to these, so vertices
+    /// that do not move keep their exact input coordinates).
+    pub input_positions: Vec<V3>,
     pub normalization: Normalization,
     pub geometry: Geometry,
     /// Noisy face normals `N_in` (zero for degenerate faces).
@@ -152,6 +155,7 @@ impl Problem {
             topology,
             faces: mesh.faces.clone(),
             positions,
+            input_positions: mesh.positions.clone(),
             normalization,
             geometry,
             normals_in,
@@ -315,8 +319,14 @@ pub fn run(
     if positions.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
         return Err(Error::solver("the vertex update produced non-finite positions"));
     }
-    for p in positions.iter_mut() {
-        *p = problem.normalization.inverse(*p);
+    // Back to the input frame as input + scaled displacement (exact for unmoved vertices).
+    let scale = problem.normalization.scale;
+    for ((p, p0), pn) in positions.iter_mut().zip(&problem.input_positions).zip(&problem.positions) {
+        *p = [
+            p0[0] + (p[0] - pn[0]) * scale,
+            p0[1] + (p[1] - pn[1]) * scale,
+            p0[2] + (p[2] - pn[2]) * scale,
+        ];
     }
     Ok(Denoised {
         positions,

@@ -13,12 +13,15 @@
 pub mod denoise;
 pub mod error;
 pub mod filter;
+pub mod generate;
 pub mod gpu;
 pub mod mesh;
 pub mod metrics;
 pub mod noise;
 pub mod operators;
 pub mod params;
+pub mod resources;
+pub mod render;
 pub mod solver;
 pub mod topology;
 pub mod vertex_update;

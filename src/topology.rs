@@ -18,6 +18,8 @@
 //!   Orientation is meaningless across a fin, so `σ_e` is taken from geometry at set-up: `+1`
 //!   when the two input normals point into the same half-space, `−1` otherwise
 //!   (see [`Topology::orient_nonmanifold`]).
+//! - **Duplicated faces** (the same three vertices) are coincident, so they are compared
+//!   directly: `σ_e = +1` when they wind the same way, `−1` when opposite.
 //! - **Faces with a repeated vertex index** produce no edge between the repeated vertices.
 //! - **Unreferenced vertices** have no faces; the vertex update leaves them where they are.
 //! - **Several components** need nothing special: the operators never couple them.
@@ -108,7 +110,8 @@ impl Topology {
                 0 => {}
                 1 => n_boundary_edges += 1,
                 2 => {
-                    let consistent = list[0].1 != list[1].1;
+                    let consistent =
+                        (list[0].1 != list[1].1) != coincident(faces, list[0].0, list[1].0);
                     if !consistent {
                         n_inconsistent_edges += 1;
                     }
@@ -125,7 +128,11 @@ impl Topology {
                         jump_edges.push(JumpEdge {
                             edge: ei as u32,
                             faces: [w[0].0, w[1].0],
-                            sign: if w[0].1 != w[1].1 { 1.0 } else { -1.0 },
+                            sign: if (w[0].1 != w[1].1) != coincident(faces, w[0].0, w[1].0) {
+                                1.0
+                            } else {
+                                -1.0
+                            },
                             nonmanifold: true,
                         });
                     }
@@ -202,6 +209,17 @@ impl Topology {
             .filter(|w| w[0] == w[1])
             .count()
     }
+}
+
+/// True when faces `a` and `b` use the same three vertices (a duplicated face, in either
+/// winding). Coincident faces lie on top of each other, so the edge-direction rule for
+/// orientation is inverted for them: same winding means the same normal.
+fn coincident(faces: &[[u32; 3]], a: u32, b: u32) -> bool {
+    let mut x = faces[a as usize];
+    let mut y = faces[b as usize];
+    x.sort_unstable();
+    y.sort_unstable();
+    x == y
 }
 
 /// Builds a CSR adjacency from `(row, value)` pairs, keeping the pairs' order within a row.

@@ -3,6 +3,11 @@
 
 use clap::{Parser, Subcommand};
 
+pub mod denoise;
+pub mod metrics;
+pub mod noise;
+pub mod render;
+
 #[derive(Parser)]
 #[command(name = "tvdenoise", version, about = "Feature-preserving mesh denoising by vectorial total variation (Zhang et al. 2015)")]
 struct Cli {
@@ -11,7 +16,16 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
-enum Command {}
+enum Command {
+    /// Denoise a mesh (normal filtering by TV + vertex update).
+    Denoise(denoise::Args),
+    /// Add the synthetic Gaussian noise of the paper's Sec. 5 to a mesh.
+    Noise(noise::Args),
+    /// Error metrics of a denoised mesh against the clean one (MSAE, E_v2, E_vinf; eqs. 18-20).
+    Metrics(metrics::Args),
+    /// Render a mesh, or 2-3 side by side, to PNG (flat shading, on the GPU).
+    Render(render::Args),
+}
 
 /// Runs the command line and returns the process exit code.
 pub fn main() -> i32 {
@@ -22,7 +36,12 @@ pub fn main() -> i32 {
             return if e.use_stderr() { 2 } else { 0 };
         }
     };
-    let result: tvdenoise::Result<()> = match cli.command {};
+    let result: tvdenoise::Result<()> = match cli.command {
+        Command::Denoise(a) => denoise::run(a),
+        Command::Noise(a) => noise::run(a),
+        Command::Metrics(a) => metrics::run(a),
+        Command::Render(a) => render::run(a),
+    };
     match result {
         Ok(()) => 0,
         Err(e) => {

@@ -1,12 +1,29 @@
-//! The GPU path: the ALM iteration and a PCG solver in WGSL compute shaders (see `shaders/`).
+//! The GPU path: Algorithm 1 (the ALM iteration with a Jacobi-PCG N-subproblem solver) and
+//! the Sun et al. vertex update in f32 WGSL compute kernels (`shaders/`), through wgpu.
+//!
+//! * [`kernels`]: THE binding table — every kernel, its file, entry point, grid, bindings.
+//! * [`layout`]: the `#[repr(C)]` twins of the structs in `shaders/common.wgsl`.
+//! * [`filter`]: [`GpuFilter`], buffers and pipelines made once per mesh, and the loop.
+//! * [`context`]: getting a device.
+//!
+//! The kernels mirror the CPU reference function by function (`operators::jump`,
+//! `filter::{weights, shrink, update_multiplier, rhs, normalize}`,
+//! `solver::{SystemMatrix::mul, CgSolver}`, `operators::dist2_v`, `vertex_update::step`);
+//! `tests/gpu_kernels.rs` compares each with its twin and `tvdenoise parity` does the same
+//! stage by stage on any input.
 pub mod context;
+pub mod filter;
+pub mod kernels;
+pub mod layout;
 
 pub use context::GpuContext;
+pub use filter::{EdgeField, FaceField, GpuFilter, GpuOptions, GpuStats, Stage};
 
 use crate::denoise::Problem;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::filter::{FilterParams, FilterReport};
 use crate::operators::V3;
+use std::time::Instant;
 
 /// What a GPU run returns: filtered normals and updated positions (normalised frame).
 pub struct GpuRun {
@@ -14,15 +31,29 @@ pub struct GpuRun {
     pub positions: Vec<V3>,
     pub filter: FilterReport,
     pub vertex_seconds: f64,
+    /// Dispatches, readbacks and CG iterations of the run.
+    pub stats: GpuStats,
 }
 
-/// Runs Algorithm 1 and the vertex update on the GPU.
+/// Runs Algorithm 1 and `vertex_iterations` Sun et al. steps on the GPU: the GPU backend of
+/// [`crate::denoise::run`].
 pub fn run_problem(
-    _ctx: &GpuContext,
-    _problem: &Problem,
-    _params: &FilterParams,
-    _vertex_iterations: usize,
-    _progress: &mut dyn FnMut(usize),
+    ctx: &GpuContext,
+    problem: &Problem,
+    params: &FilterParams,
+    vertex_iterations: usize,
+    progress: &mut dyn FnMut(usize),
 ) -> Result<GpuRun> {
-    Err(Error::gpu("the GPU backend is not available in this build yet"))
+    let filter = GpuFilter::new(ctx, problem, params)?;
+    let (normals, report) = filter.run(|k| progress(k))?;
+    let t = Instant::now();
+    let positions = filter.update_vertices(None, vertex_iterations)?;
+    let vertex_seconds = t.elapsed().as_secs_f64();
+    Ok(GpuRun {
+        normals,
+        positions,
+        filter: report,
+        vertex_seconds,
+        stats: filter.stats(),
+    })
 }

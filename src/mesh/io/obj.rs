@@ -16,7 +16,7 @@
 use std::io::{BufRead, Write};
 use std::path::Path;
 
-use super::text::{parse_coord, parse_f64, parse_i64, show, strip_comment, tokens, LineReader};
+use super::text::{parse_coord, parse_f32, parse_f64, parse_i64, show, strip_comment, tokens, LineReader};
 use super::{fmt_f32, fmt_f64, scale_colors_255, MeshBuilder};
 use crate::error::{Error, Result};
 use crate::mesh::attributes::CornerTexcoords;
@@ -92,8 +92,7 @@ pub(super) fn read<R: BufRead>(reader: R, path: &Path, _byte_len: u64) -> Result
     // Scratch for one polygon: (vertex, texcoord) per corner.
     let mut poly: Vec<(u32, u32)> = Vec::new();
 
-    while let Some(raw) = lines.next_line()? {
-        let line_no = lines.line_no();
+    while let Some((line_no, raw)) = lines.next_line()? {
         let at = || Some(format!("line {line_no}"));
         let content = strip_comment(raw);
         let mut toks = tokens(content);
@@ -101,6 +100,7 @@ pub(super) fn read<R: BufRead>(reader: R, path: &Path, _byte_len: u64) -> Result
         match key {
             b"v" => {
                 let mut vals = [0f64; 7];
+                let mut vals32 = [0f32; 7];
                 let mut n = 0;
                 for t in toks {
                     if n == 7 {
@@ -110,8 +110,13 @@ pub(super) fn read<R: BufRead>(reader: R, path: &Path, _byte_len: u64) -> Result
                             "'v' has more than 7 values (x y z, then w or r g b [a])",
                         ));
                     }
-                    vals[n] = if n < 3 { parse_coord(t) } else { parse_f64(t) }
-                        .map_err(|m| Error::parse(path, at(), m))?;
+                    let e = |m| Error::parse(path, at(), m);
+                    if n < 3 {
+                        vals[n] = parse_coord(t).map_err(e)?;
+                    } else {
+                        vals[n] = parse_f64(t).map_err(e)?;
+                        vals32[n] = parse_f32(t).map_err(e)?;
+                    }
                     n += 1;
                 }
                 let mut p = [vals[0], vals[1], vals[2]];
@@ -133,8 +138,9 @@ pub(super) fn read<R: BufRead>(reader: R, path: &Path, _byte_len: u64) -> Result
                         }
                         None
                     }
-                    6 => Some([vals[3] as f32, vals[4] as f32, vals[5] as f32, 1.0]),
-                    7 => Some([vals[3] as f32, vals[4] as f32, vals[5] as f32, vals[6] as f32]),
+                    // NaN alpha: "not in the file", set to 1 by scale_colors_255.
+                    6 => Some([vals32[3], vals32[4], vals32[5], f32::NAN]),
+                    7 => Some([vals32[3], vals32[4], vals32[5], vals32[6]]),
                     _ => {
                         return Err(Error::parse(
                             path,
@@ -148,11 +154,11 @@ pub(super) fn read<R: BufRead>(reader: R, path: &Path, _byte_len: u64) -> Result
                 match (color, &mut colors) {
                     (Some(c), Some(cs)) => cs.push(c),
                     (Some(c), None) => {
-                        let mut cs = vec![[1.0; 4]; idx];
+                        let mut cs = vec![[f32::NAN; 4]; idx];
                         cs.push(c);
                         colors = Some(cs);
                     }
-                    (None, Some(cs)) => cs.push([1.0; 4]),
+                    (None, Some(cs)) => cs.push([f32::NAN; 4]),
                     (None, None) => {}
                 }
             }
@@ -160,9 +166,9 @@ pub(super) fn read<R: BufRead>(reader: R, path: &Path, _byte_len: u64) -> Result
                 let mut uv = [0f32; 2];
                 let mut n = 0;
                 for t in toks {
-                    let x = parse_f64(t).map_err(|m| Error::parse(path, at(), m))?;
+                    let x = parse_f32(t).map_err(|m| Error::parse(path, at(), m))?;
                     if n < 2 {
-                        uv[n] = x as f32;
+                        uv[n] = x;
                     }
                     n += 1;
                 }
@@ -278,7 +284,7 @@ pub(super) fn read<R: BufRead>(reader: R, path: &Path, _byte_len: u64) -> Result
         attributes.texcoords = per_vertex_texcoords(b.positions.len(), &b.faces, &uvs, &corners);
         attributes.corner_texcoords = Some(CornerTexcoords { uvs, corners });
     }
-    b.finish(attributes)
+    b.finish(path, attributes)
 }
 
 /// Per-vertex texture coordinates when every face corner has one and each vertex sees a
@@ -289,6 +295,17 @@ fn per_vertex_texcoords(
     uvs: &[[f32; 2]],
     corners: &[[u32; 3]],
 ) -> Option<Vec<[f32; 2]>> {
+    // One `vt` per vertex, corner k of vertex v using vt v: what per-vertex texture
+    // coordinates look like in OBJ (and what our writer produces). Keep the table whole, also
+    // for vertices no face references.
+    if uvs.len() == n_vertices
+        && faces
+            .iter()
+            .zip(corners)
+            .all(|(f, c)| f == c)
+    {
+        return Some(uvs.to_vec());
+    }
     let mut out: Vec<Option<[f32; 2]>> = vec![None; n_vertices];
     for (f, c) in faces.iter().zip(corners) {
         for k in 0..3 {

@@ -17,6 +17,7 @@ pub(crate) struct LineReader<'p, R> {
     inner: R,
     buf: Vec<u8>,
     line: u64,
+    consumed: u64,
     path: &'p Path,
 }
 
@@ -27,6 +28,7 @@ impl<'p, R: BufRead> LineReader<'p, R> {
             inner,
             buf: Vec::with_capacity(256),
             line: 0,
+            consumed: 0,
             path,
         }
     }
@@ -36,9 +38,47 @@ impl<'p, R: BufRead> LineReader<'p, R> {
         self.line
     }
 
-    /// The next line without its terminator, or `None` at the end of the file. A UTF-8 byte
-    /// order mark at the start of the file is dropped.
-    pub(crate) fn next_line(&mut self) -> Result<Option<&[u8]>> {
+    /// Bytes consumed from the underlying reader so far (terminators included).
+    pub(crate) fn consumed(&self) -> u64 {
+        self.consumed
+    }
+
+    /// The next line without its terminator, with its number (1-based), or `None` at the end
+    /// of the file. A UTF-8 byte order mark at the start of the file is dropped.
+    pub(crate) fn next_line(&mut self) -> Result<Option<(u64, &[u8])>> {
+        if self.advance()? {
+            Ok(Some((self.line, self.current())))
+        } else {
+            Ok(None)
+        }
+    }
+
+    /// The next line that has content once a `#` comment is removed, without the comment,
+    /// with its number; `None` at the end of the file.
+    pub(crate) fn next_significant(&mut self) -> Result<Option<(u64, &[u8])>> {
+        loop {
+            if !self.advance()? {
+                return Ok(None);
+            }
+            if tokens(strip_comment(self.current())).next().is_some() {
+                break;
+            }
+        }
+        Ok(Some((self.line, strip_comment(self.current()))))
+    }
+
+    /// The line read by the last successful [`LineReader::advance`].
+    fn current(&self) -> &[u8] {
+        let start = if self.line == 1 && self.buf.starts_with(b"\xEF\xBB\xBF") {
+            3
+        } else {
+            0
+        };
+        &self.buf[start..]
+    }
+
+    /// Reads the next line into the buffer; `false` at the end of the file.
+    fn advance(&mut self) -> Result<bool> {
         self.buf.clear();
         let mut saw_any = false;
         loop {
@@ -68,23 +108,19 @@ impl<'p, R: BufRead> LineReader<'p, R> {
             self.buf.extend_from_slice(chunk);
             let used = done.unwrap_or(chunk.len());
             self.inner.consume(used);
+            self.consumed += used as u64;
             if done.is_some() {
                 break;
             }
         }
         if !saw_any {
-            return Ok(None);
+            return Ok(false);
         }
         self.line += 1;
         if self.buf.last() == Some(&b'\r') {
             self.buf.pop();
         }
-        let start = if self.line == 1 && self.buf.starts_with(b"\xEF\xBB\xBF") {
-            3
-        } else {
-            0
-        };
-        Ok(Some(&self.buf[start..]))
+        Ok(true)
     }
 
     /// Gives back the underlying reader (used by PLY to read a binary payload after the
@@ -124,6 +160,15 @@ pub(crate) fn parse_f64(tok: &[u8]) -> std::result::Result<f64, String> {
     std::str::from_utf8(tok)
         .ok()
         .and_then(|s| s.parse::<f64>().ok())
+        .ok_or_else(|| format!("'{}' is not a number", show(tok)))
+}
+
+/// Parses a single-precision number (colours, texture coordinates) directly, so that a
+/// value written by [`super::fmt_f32`] reads back bit-exactly.
+pub(crate) fn parse_f32(tok: &[u8]) -> std::result::Result<f32, String> {
+    std::str::from_utf8(tok)
+        .ok()
+        .and_then(|s| s.parse::<f32>().ok())
         .ok_or_else(|| format!("'{}' is not a number", show(tok)))
 }
 

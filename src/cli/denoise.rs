@@ -1,0 +1,202 @@
+//! `tvdenoise denoise IN -o OUT`: the main job.
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::path::PathBuf;
+use std::time::Instant;
+use tvdenoise::denoise::{run as run_denoiser, Backend, DenoiseOptions, Problem};
+use tvdenoise::mesh::io::{check_output, install_interrupt_cleanup, read_mesh, write_mesh, WriteOptions};
+use tvdenoise::resources;
+use tvdenoise::solver::SolverKind;
+use tvdenoise::{Error, Result};
+
+/// Options shared by every command that runs the denoiser.
+#[derive(clap::Args, Debug, Clone)]
+pub struct MethodArgs {
+    /// Fidelity weight α (eq. 8), for the mesh normalised to bounding-box diagonal 1.
+    /// Default: estimated from the input (eq. 16).
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// ALM penalty r (eq. 11). Default: estimated from the input (see README "Parameters").
+    #[arg(long)]
+    pub r: Option<f64>,
+    /// Cap K on ALM iterations.
+    #[arg(long = "max-iters", default_value_t = 70)]
+    pub max_iters: usize,
+    /// Stopping threshold ε on ‖N^k − N^{k−1}‖²_V (normalised mesh).
+    #[arg(long, default_value_t = 1e-5)]
+    pub eps: f64,
+    /// Sun et al. vertex-update iterations.
+    #[arg(long = "vertex-iters", default_value_t = 35)]
+    pub vertex_iters: usize,
+    /// N-subproblem solver on the CPU: cholesky (exact, factored once) or cg (Jacobi PCG).
+    #[arg(long, default_value = "cg")]
+    pub solver: SolverKind,
+    /// Where to run: cpu, gpu (an error without an adapter) or auto (GPU when present).
+    #[arg(long, default_value = "cpu")]
+    pub backend: Backend,
+    /// CG relative residual target per channel.
+    #[arg(long = "cg-tol", default_value_t = 1e-6)]
+    pub cg_tol: f64,
+}
+
+impl MethodArgs {
+    /// The library options these arguments stand for.
+    pub fn options(&self) -> DenoiseOptions {
+        DenoiseOptions {
+            alpha: self.alpha,
+            r: self.r,
+            max_iterations: self.max_iters,
+            eps: self.eps,
+            vertex_iterations: self.vertex_iters,
+            solver: self.solver,
+            backend: self.backend,
+            cg_tolerance: self.cg_tol,
+            ..DenoiseOptions::default()
+        }
+    }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Input mesh (.obj, .off, .ply).
+    pub input: PathBuf,
+    /// Output mesh (.obj, .off, .ply); written atomically.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub method: MethodArgs,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    pub force: bool,
+    /// No progress bar and no summary (errors are still printed).
+    #[arg(short, long)]
+    pub quiet: bool,
+    /// Print the summary as JSON on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Times of the stages the library does not see.
+#[derive(serde::Serialize)]
+struct Summary<'a> {
+    input: String,
+    output: String,
+    #[serde(flatten)]
+    report: &'a tvdenoise::DenoiseReport,
+    read_seconds: f64,
+    write_seconds: f64,
+    total_seconds: f64,
+    peak_memory_bytes: Option<u64>,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let t_start = Instant::now();
+    let opts = args.method.options();
+    opts.validate()?;
+    check_output(Some(&args.input), &args.output, args.force)?;
+    install_interrupt_cleanup();
+
+    let t = Instant::now();
+    let mesh = read_mesh(&args.input)?;
+    let read_seconds = t.elapsed().as_secs_f64();
+
+    if opts.backend == Backend::Cpu {
+        let need = resources::estimate_cpu_bytes(mesh.n_vertices(), mesh.n_faces(), opts.solver == SolverKind::Cholesky);
+        if let Some(avail) = resources::available_bytes() {
+            if need > avail {
+                return Err(Error::Resource {
+                    message: format!(
+                        "{}: denoising {} faces on the CPU needs about {}, but only {} is available",
+                        args.input.display(),
+                        mesh.n_faces(),
+                        resources::mib(need),
+                        resources::mib(avail)
+                    ),
+                });
+            }
+        }
+    }
+
+    let t = Instant::now();
+    let context = args.input.display().to_string();
+    let problem = Problem::new(&mesh, &context)?;
+    let prepare_seconds = t.elapsed().as_secs_f64();
+
+    let bar = ProgressBar::with_draw_target(Some(opts.max_iterations as u64), ProgressDrawTarget::hidden());
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} ALM {pos}/{len} [{elapsed_precise}] {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let t_run = Instant::now();
+    let mut shown = false;
+    let quiet = args.quiet;
+    let mut progress = |k: usize| {
+        bar.set_position(k as u64);
+        if !quiet && !shown && t_run.elapsed().as_secs_f64() > 1.0 {
+            bar.set_draw_target(ProgressDrawTarget::stderr());
+            shown = true;
+        }
+    };
+    let mut out = run_denoiser(&problem, &opts, None, &mut progress)?;
+    bar.finish_and_clear();
+    out.report.prepare_seconds = prepare_seconds;
+
+    let t = Instant::now();
+    let report = out.report.clone();
+    let denoised = out.into_mesh(&mesh);
+    write_mesh(
+        &args.output,
+        &denoised,
+        &WriteOptions {
+            force: args.force,
+            ..Default::default()
+        },
+    )?;
+    let write_seconds = t.elapsed().as_secs_f64();
+
+    let summary = Summary {
+        input: args.input.display().to_string(),
+        output: args.output.display().to_string(),
+        report: &report,
+        read_seconds,
+        write_seconds,
+        total_seconds: t_start.elapsed().as_secs_f64(),
+        peak_memory_bytes: resources::peak_rss_bytes(),
+    };
+    if args.json {
+        let text = serde_json::to_string_pretty(&summary)
+            .map_err(|e| Error::solver(format!("could not serialise the summary: {e}")))?;
+        println!("{text}");
+    } else if !args.quiet {
+        print_summary(&summary);
+    }
+    Ok(())
+}
+
+fn print_summary(s: &Summary) {
+    let r = s.report;
+    println!("{} -> {}", s.input, s.output);
+    println!("mesh: {} vertices, {} faces, {} edges ({} boundary, {} non-manifold, {} inconsistently oriented), {} degenerate faces, {} unreferenced vertices, {} components",
+        r.n_vertices, r.n_faces, r.n_edges, r.n_boundary_edges, r.n_nonmanifold_edges, r.n_inconsistent_edges, r.n_degenerate_faces, r.n_unreferenced_vertices, r.n_components);
+    let src = |est: bool| if est { "estimated" } else { "given" };
+    println!(
+        "parameters: x = E/tvEnergy = {:.1}, alpha = {:.4} ({}), r = {:.4} ({})",
+        r.x, r.alpha, src(r.alpha_estimated), r.r, src(r.r_estimated)
+    );
+    println!("backend: {}, solver: {}", r.backend, r.solver);
+    println!(
+        "normal filter: {} iterations ({}), final ||N^k - N^(k-1)||^2_V = {:.3e}, {} CG iterations (max relative residual {:.1e})",
+        r.iterations,
+        if r.converged { "converged" } else { "iteration cap" },
+        r.final_change,
+        r.cg_iterations,
+        r.cg_max_residual
+    );
+    println!(
+        "time: read {:.3} s, prepare {:.3} s, setup {:.3} s, filter {:.3} s, vertex update ({} iterations) {:.3} s, write {:.3} s, total {:.3} s",
+        s.read_seconds, r.prepare_seconds, r.setup_seconds, r.filter_seconds, r.vertex_iterations, r.vertex_seconds, s.write_seconds, s.total_seconds
+    );
+    if let Some(p) = s.peak_memory_bytes {
+        println!("peak memory: {}", resources::mib(p));
+    }
+}

@@ -1,0 +1,123 @@
+//! Meshes the project makes itself: test shapes with known clean geometry, the default input
+//! in `data/`, and large meshes for the benchmarks.
+//!
+//! All shapes start from the surface of a box lattice `[0,nx]×[0,ny]×[0,nz]` (each side a grid
+//! of squares split into two triangles, diagonals alternating), which gives a closed,
+//! consistently oriented (outward) manifold with near-uniform triangles. Positions are then
+//! mapped onto the target shape.
+
+use crate::mesh::Mesh;
+use std::collections::HashMap;
+
+/// The closed surface of the lattice box `[0,nx]×[0,ny]×[0,nz]`, outward oriented; positions
+/// are the integer lattice coordinates.
+pub fn lattice_box(nx: usize, ny: usize, nz: usize) -> Mesh {
+    let n = [nx.max(1), ny.max(1), nz.max(1)];
+    let mut index: HashMap<[usize; 3], u32> = HashMap::new();
+    let mut positions: Vec<[f64; 3]> = Vec::new();
+    let mut faces: Vec<[u32; 3]> = Vec::new();
+    let mut vid = |p: [usize; 3], positions: &mut Vec<[f64; 3]>| -> u32 {
+        *index.entry(p).or_insert_with(|| {
+            positions.push([p[0] as f64, p[1] as f64, p[2] as f64]);
+            (positions.len() - 1) as u32
+        })
+    };
+    for a in 0..3 {
+        let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+        for side in [0, n[a]] {
+            for u in 0..n[b] {
+                for v in 0..n[c] {
+                    let corner = |du: usize, dv: usize| {
+                        let mut p = [0usize; 3];
+                        p[a] = side;
+                        p[b] = u + du;
+                        p[c] = v + dv;
+                        p
+                    };
+                    let q = [corner(0, 0), corner(1, 0), corner(1, 1), corner(0, 1)];
+                    let mut ids = q.map(|p| vid(p, &mut positions));
+                    // e_b × e_c = e_a: counter-clockwise in (b, c) faces +a.
+                    if side == 0 {
+                        ids.reverse();
+                    }
+                    if (u + v) % 2 == 0 {
+                        faces.push([ids[0], ids[1], ids[2]]);
+                        faces.push([ids[0], ids[2], ids[3]]);
+                    } else {
+                        faces.push([ids[0], ids[1], ids[3]]);
+                        faces.push([ids[1], ids[2], ids[3]]);
+                    }
+                }
+            }
+        }
+    }
+    Mesh::new(positions, faces)
+}
+
+/// A cube of side 1 with `n × n` squares per side (`12 n²` faces, `6 n² + 2` vertices).
+pub fn cube(n: usize) -> Mesh {
+    let mut m = lattice_box(n, n, n);
+    let s = 1.0 / n.max(1) as f64;
+    for p in &mut m.positions {
+        *p = [p[0] * s, p[1] * s, p[2] * s];
+    }
+    m
+}
+
+/// A unit sphere: the cube lattice projected radially (smooth, no features).
+pub fn sphere(n: usize) -> Mesh {
+    let mut m = lattice_box(n, n, n);
+    let h = n.max(1) as f64 / 2.0;
+    for p in &mut m.positions {
+        let q = [p[0] - h, p[1] - h, p[2] - h];
+        let l = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+        *p = [q[0] / l, q[1] / l, q[2] / l];
+    }
+    m
+}
+
+/// A CAD-like part: a 2 × 1 × 0.6 block with sharp 90° creases, a shallow step across the top
+/// (a rise of half a grid cell over one cell, two ~27° creases) and a smooth bulge on the
+/// front side. `n` is the number of grid cells per unit length (faces ≈ 2·(2·1 + 2·0.6 +
+/// 1·0.6)·n²·2 ≈ 15.2 n²).
+pub fn cad_part(n: usize) -> Mesh {
+    let n = n.max(4);
+    let (nx, ny, nz) = (2 * n, n, (3 * n).div_ceil(5));
+    let mut m = lattice_box(nx, ny, nz);
+    let cell = 1.0 / n as f64;
+    let (lx, ly, lz) = (nx as f64 * cell, ny as f64 * cell, nz as f64 * cell);
+    let step_at = (nx / 2) as f64; // lattice x where the step starts
+    for p in &mut m.positions {
+        let (i, j, k) = (p[0], p[1], p[2]);
+        let mut x = i * cell;
+        let y = j * cell;
+        let mut z = k * cell;
+        // Shallow step on the top: the right half is raised by half a cell, over one cell.
+        if k as usize == nz {
+            let t = (i - step_at).clamp(0.0, 1.0);
+            z += 0.5 * cell * t;
+        }
+        // The side walls under the raised half follow the top edge so the part stays closed.
+        if (k as usize) < nz && k > 0.0 && i > step_at {
+            let t = (i - step_at).clamp(0.0, 1.0);
+            z += 0.5 * cell * t * (k / nz as f64);
+        }
+        // Smooth bulge on the front side (y = 0), vanishing at its border.
+        if j == 0.0 {
+            let (u, v) = (x / lx, z / lz.max(1e-12));
+            let b = (std::f64::consts::PI * u).sin() * (std::f64::consts::PI * v.clamp(0.0, 1.0)).sin();
+            *p = [x, -0.15 * b, z];
+            continue;
+        }
+        x = x.min(lx);
+        z = z.max(0.0);
+        *p = [x, y.min(ly), z];
+    }
+    m
+}
+
+/// The CAD-like part sized to about `target_faces` faces (for benchmarks).
+pub fn cad_part_with_faces(target_faces: usize) -> Mesh {
+    let n = ((target_faces as f64 / 15.2).sqrt().round() as usize).max(4);
+    cad_part(n)
+}

@@ -1,1 +1,0 @@
-//! Reading and writing OBJ, OFF and PLY (placeholder; being written).
