@@ -24,6 +24,7 @@ pub mod resources;
 pub mod render;
 pub mod solver;
 pub mod topology;
+pub mod tune;
 pub mod vertex_update;
 
 pub use error::{Error, Result};

@@ -328,7 +328,10 @@ mod tests {
         while x < 1.0 {
             let a = portable_ln(x);
             let b = x.ln();
-            assert!((a - b).abs() <= 4.0 * f64::EPSILON * b.abs().max(1.0), "{x}: {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 4.0 * f64::EPSILON * b.abs().max(1.0),
+                "{x}: {a} vs {b}"
+            );
             x *= 1.37;
         }
         assert_eq!(portable_ln(1.0), 0.0);

@@ -387,7 +387,7 @@ impl Camera {
         let fallback = 0.5 * mesh.bbox_diagonal();
         let fallback = if fallback > 0.0 { fallback } else { 1.0 };
         // A mesh seen edge-on (a plane from the side) has no extent along one axis.
-        if !(hw > 0.0) && !(hh > 0.0) {
+        if hw <= 0.0 && hh <= 0.0 {
             (hw, hh) = (fallback, fallback);
         }
         let aspect = opts.width as f64 / opts.height as f64;

@@ -131,8 +131,13 @@ pub struct CholeskySolver {
 
 impl CholeskySolver {
     /// Factors `a` (its lower triangle is read).
+    ///
+    /// faer's work is set to run sequentially: its parallel triangular solves with three
+    /// right-hand sides were 4× slower than sequential ones on bunny (70k faces, 2 cores:
+    /// 10.8 s against 2.5 s for 70 solves), and the factorisation is a small part of the run.
     pub fn new(a: &SystemMatrix) -> Result<Self> {
         use faer::sparse::{SparseColMat, Triplet};
+        faer::set_global_parallelism(faer::Par::Seq);
         let n = a.n();
         let mut triplets = Vec::with_capacity(a.csr.nnz() / 2 + n);
         for (row, col, &v) in a.csr.triplet_iter() {

@@ -354,7 +354,7 @@ fn kernels_match_cpu_on_fandisk() {
     check_kernels(&ctx, &problem, "fandisk", GpuOptions::default());
 }
 
-/// Forces a 7-workgroups-per-dimension limit so that every dispatch spills into a 2D grid
+/// Forces a 10-workgroups-per-dimension limit so that every dispatch spills into a 2D grid
 /// (with idle workgroups at the end), and checks kernels and a whole run against the 1D one.
 #[test]
 fn two_dimensional_dispatch() {
@@ -363,7 +363,7 @@ fn two_dimensional_dispatch() {
     };
     let problem = Problem::new(&synthetic_mesh(), "grid").unwrap();
     let forced = GpuOptions {
-        max_workgroups_per_dim: Some(7),
+        max_workgroups_per_dim: Some(10),
         ..GpuOptions::default()
     };
     let params = FilterParams {
@@ -374,7 +374,7 @@ fn two_dimensional_dispatch() {
     for stage in [Stage::Jumps, Stage::Rhs, Stage::VertexUpdate(0), Stage::PartialRzRr] {
         let (x, y) = gpu2.dispatch_dims(stage).unwrap();
         eprintln!("{stage:?}: {x} x {y} workgroups");
-        assert!(x <= 7 && y > 1, "{stage:?} is not a 2D dispatch");
+        assert!(x <= 10 && y > 1, "{stage:?} is not a 2D dispatch");
     }
     check_kernels(&ctx, &problem, "grid 2D", forced);
     let gpu1 = GpuFilter::new(&ctx, &problem, &params).unwrap();

@@ -114,7 +114,10 @@ fn degenerate_faces_are_skipped_in_the_angle_mean() {
     }
     let r = compare(&tilted, &clean).unwrap();
     assert_eq!(r.n_degenerate_faces, 1);
-    assert!(rel_close(r.msae_deg, 0.1f64.atan().to_degrees(), 1e-9), "{r:?}");
+    assert!(
+        rel_close(r.msae_deg, 0.1f64.atan().to_degrees(), 1e-9),
+        "{r:?}"
+    );
     let angles = face_normal_angles(&tilted, &clean).unwrap();
     assert!(angles.last().unwrap().is_nan());
 }

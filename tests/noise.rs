@@ -92,7 +92,12 @@ fn mean_edge_length_counts_each_edge_once() {
     // One unit square, two triangles: four sides of 1 and a diagonal of √2, the diagonal
     // shared by both faces.
     let m = Mesh::new(
-        vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ],
         vec![[0, 1, 2], [0, 2, 3]],
     );
     let expect = (4.0 + 2f64.sqrt()) / 5.0;
@@ -134,7 +139,11 @@ fn vertex_normals_are_area_weighted() {
 #[test]
 fn same_seed_same_output_other_seed_other_output() {
     let m = sphere(10);
-    for mode in [NoiseMode::Normal, NoiseMode::Isotropic, NoiseMode::Impulsive] {
+    for mode in [
+        NoiseMode::Normal,
+        NoiseMode::Isotropic,
+        NoiseMode::Impulsive,
+    ] {
         let a = add_noise(&m, &opts(0.2, mode, 42)).unwrap();
         let b = add_noise(&m, &opts(0.2, mode, 42)).unwrap();
         let c = add_noise(&m, &opts(0.2, mode, 43)).unwrap();
@@ -162,8 +171,15 @@ const PINNED_ISO_V0: [u64; 3] = [0xbfed36834cdf72c8, 0xbff21d529677d138, 0xbfefc
 #[test]
 fn zero_sigma_changes_nothing() {
     let m = sphere(5);
-    for mode in [NoiseMode::Normal, NoiseMode::Isotropic, NoiseMode::Impulsive] {
-        assert_eq!(add_noise(&m, &opts(0.0, mode, 1)).unwrap().positions, m.positions);
+    for mode in [
+        NoiseMode::Normal,
+        NoiseMode::Isotropic,
+        NoiseMode::Impulsive,
+    ] {
+        assert_eq!(
+            add_noise(&m, &opts(0.0, mode, 1)).unwrap().positions,
+            m.positions
+        );
     }
 }
 
@@ -188,7 +204,11 @@ fn normal_noise_follows_the_normals_with_the_right_std() {
     let mean = sum / k;
     let std = (sum_sq / k - mean * mean).sqrt();
     assert!(mean.abs() < 0.05 * sigma * l, "mean {mean}");
-    assert!((std / (sigma * l) - 1.0).abs() < 0.03, "std {std} vs {}", sigma * l);
+    assert!(
+        (std / (sigma * l) - 1.0).abs() < 0.03,
+        "std {std} vs {}",
+        sigma * l
+    );
 }
 
 #[test]
@@ -208,7 +228,10 @@ fn isotropic_noise_has_the_right_std_per_axis() {
         let mean = d.iter().sum::<f64>() / k;
         let std = (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / k).sqrt();
         assert!(mean.abs() < 0.05 * sigma * l, "axis {axis}: mean {mean}");
-        assert!((std / (sigma * l) - 1.0).abs() < 0.03, "axis {axis}: std {std}");
+        assert!(
+            (std / (sigma * l) - 1.0).abs() < 0.03,
+            "axis {axis}: std {std}"
+        );
     }
 }
 
@@ -243,7 +266,10 @@ fn invalid_parameters_are_refused() {
     let m = cube(2);
     for sigma in [-0.1, f64::NAN, f64::INFINITY] {
         let e = add_noise(&m, &opts(sigma, NoiseMode::Normal, 0)).unwrap_err();
-        assert!(matches!(&e, Error::InvalidParameter { name, .. } if name == "sigma"), "{e}");
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, .. } if name == "sigma"),
+            "{e}"
+        );
     }
     for fraction in [0.0, -0.5, 1.5, f64::NAN] {
         let o = NoiseOptions {
@@ -251,7 +277,10 @@ fn invalid_parameters_are_refused() {
             ..opts(0.1, NoiseMode::Impulsive, 0)
         };
         let e = add_noise(&m, &o).unwrap_err();
-        assert!(matches!(&e, Error::InvalidParameter { name, .. } if name == "fraction"), "{e}");
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, .. } if name == "fraction"),
+            "{e}"
+        );
     }
     let mut nan = m.clone();
     nan.positions[3][0] = f64::NAN;
@@ -298,7 +327,10 @@ fn fandisk_noise_matches_the_harness() {
         };
         let noisy = add_noise(&clean, &o).unwrap();
         let r = tvdenoise::metrics::compare(&noisy, &clean).unwrap();
-        eprintln!("fandisk {mode:?} σ={sigma}: MSAE {:.3}° (harness {msae}°)", r.msae_deg);
+        eprintln!(
+            "fandisk {mode:?} σ={sigma}: MSAE {:.3}° (harness {msae}°)",
+            r.msae_deg
+        );
         assert!((r.msae_deg - msae).abs() < 1.0, "{mode:?}: {r:?}");
     }
 }

@@ -112,7 +112,11 @@ fn cube_shows_three_lit_sides_on_white() {
     assert_eq!(img.pixel(0, 0), Some(WHITE));
     assert_eq!(img.pixel(255, 199), Some(WHITE));
     let shades = main_shades(&img, 0.02);
-    assert_eq!(shades.len(), 3, "three visible sides, three shades: {shades:?}");
+    assert_eq!(
+        shades.len(),
+        3,
+        "three visible sides, three shades: {shades:?}"
+    );
     for s in &shades {
         assert!(s[0] > 40 && s[0] < 235, "grey, not black or white: {s:?}");
     }
@@ -169,8 +173,7 @@ fn image_is_upright_and_not_mirrored() {
 #[test]
 fn compare_places_panels_side_by_side_with_one_camera() {
     xdg();
-    let Some(ctx) = context_for_tests("compare_places_panels_side_by_side_with_one_camera")
-    else {
+    let Some(ctx) = context_for_tests("compare_places_panels_side_by_side_with_one_camera") else {
         return;
     };
     let a = cube();
@@ -204,7 +207,10 @@ fn compare_places_panels_side_by_side_with_one_camera() {
     let ratio = cover(&panel(&two, 1)) / cover(&single);
     assert!((ratio - 0.25).abs() < 0.03, "coverage ratio {ratio}");
     three
-        .save_png(&std::env::temp_dir().join("tvdenoise-test-compare.png"), true)
+        .save_png(
+            &std::env::temp_dir().join("tvdenoise-test-compare.png"),
+            true,
+        )
         .unwrap();
 }
 
@@ -292,5 +298,8 @@ fn odd_sizes_read_back_without_shear() {
     assert!(spans.len() > 50);
     assert!(spans.iter().all(|&s| s == spans[0]), "{spans:?}");
     let (a, b) = spans[0];
-    assert!((a as i64 + b as i64 - (img.width as i64 - 1)).abs() <= 1, "{a}..{b}");
+    assert!(
+        (a as i64 + b as i64 - (img.width as i64 - 1)).abs() <= 1,
+        "{a}..{b}"
+    );
 }

@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 
 use serde::Serialize;
-use tvdenoise::metrics::{compare, Metrics};
 use tvdenoise::mesh::io::read_mesh;
+use tvdenoise::metrics::{compare, Metrics};
 use tvdenoise::{Error, Result};
 
 #[derive(clap::Args, Debug)]
@@ -44,7 +44,11 @@ pub fn run(args: Args) -> Result<()> {
         println!("{s}");
         return Ok(());
     }
-    println!("{} against {}", args.denoised.display(), args.clean.display());
+    println!(
+        "{} against {}",
+        args.denoised.display(),
+        args.clean.display()
+    );
     println!(
         "  faces                                  {} ({} degenerate, left out of the angles)",
         m.n_faces, m.n_degenerate_faces

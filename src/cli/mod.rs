@@ -4,9 +4,11 @@
 use clap::{Parser, Subcommand};
 
 pub mod denoise;
+pub mod generate;
 pub mod metrics;
 pub mod noise;
 pub mod render;
+pub mod tune;
 
 #[derive(Parser)]
 #[command(name = "tvdenoise", version, about = "Feature-preserving mesh denoising by vectorial total variation (Zhang et al. 2015)")]
@@ -19,12 +21,16 @@ struct Cli {
 enum Command {
     /// Denoise a mesh (normal filtering by TV + vertex update).
     Denoise(denoise::Args),
+    /// Write one of the project's generated test shapes.
+    Generate(generate::Args),
     /// Add the synthetic Gaussian noise of the paper's Sec. 5 to a mesh.
     Noise(noise::Args),
     /// Error metrics of a denoised mesh against the clean one (MSAE, E_v2, E_vinf; eqs. 18-20).
     Metrics(metrics::Args),
     /// Render a mesh, or 2-3 side by side, to PNG (flat shading, on the GPU).
     Render(render::Args),
+    /// Search the best alpha and r for one input against its ground truth (the oracle).
+    Tune(tune::Args),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -38,9 +44,11 @@ pub fn main() -> i32 {
     };
     let result: tvdenoise::Result<()> = match cli.command {
         Command::Denoise(a) => denoise::run(a),
+        Command::Generate(a) => generate::run(a),
         Command::Noise(a) => noise::run(a),
         Command::Metrics(a) => metrics::run(a),
         Command::Render(a) => render::run(a),
+        Command::Tune(a) => tune::run(a),
     };
     match result {
         Ok(()) => 0,

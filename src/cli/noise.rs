@@ -55,10 +55,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<()> {
     if args.fraction.is_some() && args.mode != Mode::Impulsive {
-        return Err(Error::param(
-            "fraction",
-            "only applies to --mode impulsive",
-        ));
+        return Err(Error::param("fraction", "only applies to --mode impulsive"));
     }
     check_output(Some(&args.input), &args.output, args.force)?;
     let opts = NoiseOptions {
@@ -79,7 +76,10 @@ pub fn run(args: Args) -> Result<()> {
         },
     )?;
     let what = match args.mode {
-        Mode::Impulsive => format!("impulsive noise on {:.0}% of the vertices", 100.0 * opts.fraction),
+        Mode::Impulsive => format!(
+            "impulsive noise on {:.0}% of the vertices",
+            100.0 * opts.fraction
+        ),
         Mode::Normal => "noise along the vertex normals".to_string(),
         Mode::Isotropic => "isotropic noise".to_string(),
     };

@@ -245,9 +245,9 @@ pub(super) fn read<R: BufRead>(reader: R, path: &Path, _byte_len: u64) -> Result
                         path,
                         at(),
                         format!(
-                            "face has {} vertex{} (at least 3 are needed)",
+                            "face has {} vert{} (at least 3 are needed)",
                             poly.len(),
-                            if poly.len() == 1 { "" } else { "es" }
+                            if poly.len() == 1 { "ex" } else { "ices" }
                         ),
                     ));
                 }

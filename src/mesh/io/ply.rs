@@ -706,6 +706,7 @@ fn read_body<S: Source>(
                     for prop in &e.props {
                         values.push(read_prop(src, prop.kind)?);
                     }
+                    src.end()?;
                     let mut pos = [0f64; 3];
                     for k in 0..3 {
                         let v = values[p.xyz[k]].as_f64();
@@ -743,6 +744,7 @@ fn read_body<S: Source>(
                             read_prop(src, prop.kind)?;
                         }
                     }
+                    src.end()?;
                     if poly.len() < 3 {
                         return Err(src.err(format!(
                             "has {} vert{} (at least 3 are needed)",
@@ -791,6 +793,7 @@ fn read_body<S: Source>(
                             read_prop(src, prop.kind)?;
                         }
                     }
+                    src.end()?;
                     let before = b.faces.len();
                     unroll_strips(&poly, &mut b.faces);
                     if let Some(ct) = &mut corner {
@@ -803,9 +806,9 @@ fn read_body<S: Source>(
                     for prop in &e.props {
                         read_prop(src, prop.kind)?;
                     }
+                    src.end()?;
                 }
             }
-            src.end()?;
         }
     }
     src.finish()?;

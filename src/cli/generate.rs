@@ -1,0 +1,53 @@
+//! `tvdenoise generate SHAPE -o OUT`: the project's own test meshes.
+
+use clap::ValueEnum;
+use std::path::PathBuf;
+use tvdenoise::generate;
+use tvdenoise::mesh::io::{check_output, write_mesh, WriteOptions};
+use tvdenoise::Result;
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Shape {
+    /// A 2 × 1 × 0.6 block with sharp creases, a shallow step and a smooth bulge.
+    CadPart,
+    /// A unit cube.
+    Cube,
+    /// A unit sphere.
+    Sphere,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Which shape.
+    #[arg(value_enum)]
+    pub shape: Shape,
+    /// Output mesh (.obj, .off, .ply).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Grid cells per unit length (cube/sphere: per side).
+    #[arg(long, default_value_t = 24)]
+    pub n: usize,
+    /// Instead of --n, aim for about this many faces.
+    #[arg(long)]
+    pub faces: Option<usize>,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    check_output(None, &args.output, args.force)?;
+    let n = match (args.shape, args.faces) {
+        (Shape::CadPart, Some(f)) => ((f as f64 / 15.2).sqrt().round() as usize).max(4),
+        (_, Some(f)) => ((f as f64 / 12.0).sqrt().round() as usize).max(1),
+        (_, None) => args.n,
+    };
+    let mesh = match args.shape {
+        Shape::CadPart => generate::cad_part(n),
+        Shape::Cube => generate::cube(n),
+        Shape::Sphere => generate::sphere(n),
+    };
+    write_mesh(&args.output, &mesh, &WriteOptions { force: args.force, ..Default::default() })?;
+    println!("{}: {} vertices, {} faces", args.output.display(), mesh.n_vertices(), mesh.n_faces());
+    Ok(())
+}

@@ -1,0 +1,67 @@
+//! `tvdenoise tune NOISY --clean CLEAN`: the best α and r for one input (the oracle).
+
+use std::path::PathBuf;
+use tvdenoise::mesh::io::read_mesh;
+use tvdenoise::tune::{tune, TuneMetric};
+use tvdenoise::{Error, Result};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Noisy input mesh.
+    pub noisy: PathBuf,
+    /// Ground-truth mesh with the same faces.
+    #[arg(long)]
+    pub clean: PathBuf,
+    /// What to minimise: msae (mean face-normal angle) or ev2 (eq. 19).
+    #[arg(long, default_value = "msae")]
+    pub metric: TuneMetric,
+    /// Vertex-update iterations of each run.
+    #[arg(long = "vertex-iters", default_value_t = 35)]
+    pub vertex_iters: usize,
+    /// Print the result (best, default, every sample) as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let noisy = read_mesh(&args.noisy)?;
+    let clean = read_mesh(&args.clean)?;
+    let base = tvdenoise::DenoiseOptions {
+        vertex_iterations: args.vertex_iters,
+        ..Default::default()
+    };
+    let quiet = args.json;
+    let res = tune(&noisy, &clean, &base, args.metric, &mut |l| {
+        if !quiet {
+            eprintln!("{l}");
+        }
+    })?;
+    if args.json {
+        let s = serde_json::to_string_pretty(&res).map_err(|e| Error::solver(e.to_string()))?;
+        println!("{s}");
+        return Ok(());
+    }
+    println!("{}", args.noisy.display());
+    println!(
+        "default: alpha = {:.4}, r = {:.4}: MSAE {:.4} deg",
+        res.default.alpha, res.default.r, res.default.msae_deg
+    );
+    println!(
+        "best:    alpha = {:.4}, r = {:.4}: MSAE {:.4} deg (default / best = {:.3})",
+        res.best.alpha,
+        res.best.r,
+        res.best.msae_deg,
+        res.default.msae_deg / res.best.msae_deg
+    );
+    println!("searched surface (alpha, r, MSAE deg{}):", if args.metric == TuneMetric::Ev2 { ", E_v2" } else { "" });
+    let mut s = res.samples.clone();
+    s.sort_by(|a, b| a.alpha.total_cmp(&b.alpha).then(a.r.total_cmp(&b.r)));
+    for x in s {
+        if args.metric == TuneMetric::Ev2 {
+            println!("  {:10.4} {:8.4} {:8.4} {:.4e}", x.alpha, x.r, x.msae_deg, x.ev2);
+        } else {
+            println!("  {:10.4} {:8.4} {:8.4}", x.alpha, x.r, x.msae_deg);
+        }
+    }
+    Ok(())
+}

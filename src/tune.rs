@@ -1,0 +1,155 @@
+//! The parameter oracle: the best α and r for one noisy input against its ground truth.
+//!
+//! A coarse-to-fine search over log-spaced values of α and r around the input's default
+//! estimate: a coarse grid (factor 2 between neighbours), then two refinements (factors √2
+//! and ⁴√2) around the best point so far. Candidates of a round run in parallel; each run
+//! shares the prepared [`Problem`] (topology, geometry), so extra memory per concurrent
+//! run is the ALM state only.
+
+use crate::denoise::{run, DenoiseOptions, Problem};
+use crate::error::{Error, Result};
+use crate::mesh::Mesh;
+use crate::metrics;
+use rayon::prelude::*;
+
+/// What the search minimises.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TuneMetric {
+    /// Mean face-normal angle in degrees (eq. 18 as printed).
+    #[default]
+    Msae,
+    /// E_v2 (eq. 19), bounding-box diagonal 1.
+    Ev2,
+}
+
+impl std::str::FromStr for TuneMetric {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "msae" => Ok(TuneMetric::Msae),
+            "ev2" => Ok(TuneMetric::Ev2),
+            o => Err(Error::param("metric", format!("'{o}' is not one of msae, ev2"))),
+        }
+    }
+}
+
+/// One evaluated parameter pair.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Sample {
+    pub alpha: f64,
+    pub r: f64,
+    /// Mean face-normal angle (degrees).
+    pub msae_deg: f64,
+    /// E_v2 (only computed when the metric is ev2; NaN otherwise).
+    pub ev2: f64,
+}
+
+impl Sample {
+    fn score(&self, m: TuneMetric) -> f64 {
+        match m {
+            TuneMetric::Msae => self.msae_deg,
+            TuneMetric::Ev2 => self.ev2,
+        }
+    }
+}
+
+/// The search's result.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct TuneResult {
+    pub best: Sample,
+    /// The default parameters' own sample (what the rule gives without ground truth).
+    pub default: Sample,
+    /// Every sample evaluated, in order.
+    pub samples: Vec<Sample>,
+}
+
+/// Evaluates one (α, r) pair.
+pub fn evaluate(
+    problem: &Problem,
+    noisy: &Mesh,
+    clean: &Mesh,
+    base: &DenoiseOptions,
+    alpha: f64,
+    r: f64,
+    metric: TuneMetric,
+) -> Result<Sample> {
+    let opts = DenoiseOptions {
+        alpha: Some(alpha),
+        r: Some(r),
+        ..base.clone()
+    };
+    let out = run(problem, &opts, None, &mut |_| {})?.into_mesh(noisy);
+    let angles = metrics::face_normal_angles(&out, clean)?;
+    let msae_deg = angles.iter().sum::<f64>() / angles.len().max(1) as f64;
+    let ev2 = match metric {
+        TuneMetric::Ev2 => metrics::compare(&out, clean)?.ev2,
+        TuneMetric::Msae => f64::NAN,
+    };
+    Ok(Sample {
+        alpha,
+        r,
+        msae_deg,
+        ev2,
+    })
+}
+
+/// Runs the coarse-to-fine search. `base` supplies everything but α and r;
+/// `log(line)` receives one line per round.
+pub fn tune(
+    noisy: &Mesh,
+    clean: &Mesh,
+    base: &DenoiseOptions,
+    metric: TuneMetric,
+    log: &mut dyn FnMut(&str),
+) -> Result<TuneResult> {
+    let problem = Problem::new(noisy, "noisy")?;
+    let (a0, r0) = (problem.estimate.alpha, problem.estimate.r);
+    let default = evaluate(&problem, noisy, clean, base, a0, r0, metric)?;
+    let mut samples = vec![default];
+    let grid = |ca: f64, cr: f64, step: f64, ka: std::ops::RangeInclusive<i32>, kr: std::ops::RangeInclusive<i32>| {
+        let mut v = Vec::new();
+        for i in ka {
+            for j in kr.clone() {
+                v.push((ca * step.powi(i), cr * step.powi(j)));
+            }
+        }
+        v
+    };
+    let rounds: [(f64, i32, i32); 3] = [(2.0, 3, 3), (2f64.sqrt(), 1, 1), (2f64.powf(0.25), 1, 1)];
+    let mut best = default;
+    for (round, &(step, ka, kr)) in rounds.iter().enumerate() {
+        let candidates: Vec<(f64, f64)> = grid(best.alpha, best.r, step, -ka..=ka, -kr..=kr)
+            .into_iter()
+            .filter(|(a, r)| {
+                !samples
+                    .iter()
+                    .any(|s| (s.alpha / a - 1.0).abs() < 1e-9 && (s.r / r - 1.0).abs() < 1e-9)
+            })
+            .collect();
+        let results: Vec<Result<Sample>> = candidates
+            .par_iter()
+            .map(|&(a, r)| evaluate(&problem, noisy, clean, base, a, r, metric))
+            .collect();
+        for s in results {
+            samples.push(s?);
+        }
+        best = *samples
+            .iter()
+            .min_by(|x, y| x.score(metric).total_cmp(&y.score(metric)))
+            .unwrap_or(&default);
+        log(&format!(
+            "round {}: {} runs, best alpha = {:.4}, r = {:.4}: MSAE {:.4} deg{}",
+            round + 1,
+            candidates.len(),
+            best.alpha,
+            best.r,
+            best.msae_deg,
+            if metric == TuneMetric::Ev2 { format!(", E_v2 {:.4e}", best.ev2) } else { String::new() }
+        ));
+    }
+    Ok(TuneResult {
+        best,
+        default,
+        samples,
+    })
+}

@@ -1,0 +1,126 @@
+//! End to end, GPU vs CPU (CG solver, f64) through `tvdenoise::denoise::run`, on fandisk and
+//! bunny (`../shared/data/noisy/{name}_normal_s0.2.obj`) with the parameters estimated from
+//! the input:
+//! * mean angle between the two backends' final face normals < 0.05°;
+//! * their MSAE (mean face-normal angle, eq. 18 as printed) against the clean mesh
+//!   (`../shared/data/clean/{name}.obj`) within 2% of each other;
+//! * vertex positions within 1e-4 of the bounding-box diagonal.
+//!
+//! The measured values are printed (`--nocapture`).
+
+use std::path::Path;
+use tvdenoise::denoise::{run, Problem};
+use tvdenoise::gpu::context::context_for_tests;
+use tvdenoise::solver::SolverKind;
+use tvdenoise::{Backend, DenoiseOptions, Mesh};
+
+fn load(path: &str) -> Option<Mesh> {
+    if !Path::new(path).exists() {
+        if std::env::var("CI").is_ok_and(|v| v == "true") {
+            panic!("{path} is missing and CI=true");
+        }
+        eprintln!("SKIPPED: {path} not found");
+        return None;
+    }
+    Some(tvdenoise::mesh::io::read_mesh(Path::new(path)).expect("readable mesh"))
+}
+
+fn angle_deg(a: [f64; 3], b: [f64; 3]) -> Option<f64> {
+    let la = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    let lb = (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt();
+    if la == 0.0 || lb == 0.0 {
+        return None;
+    }
+    let c = [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ];
+    let s = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+    Some(s.atan2(a[0] * b[0] + a[1] * b[1] + a[2] * b[2]).to_degrees())
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    s / n.max(1) as f64
+}
+
+fn msae_deg(denoised: &Mesh, clean: &Mesh) -> f64 {
+    let angles = tvdenoise::metrics::face_normal_angles(denoised, clean).expect("same faces");
+    mean(angles.into_iter().filter(|a| a.is_finite()))
+}
+
+fn parity(name: &str) {
+    let (Some(noisy), Some(clean)) = (
+        load(&format!("../shared/data/noisy/{name}_normal_s0.2.obj")),
+        load(&format!("../shared/data/clean/{name}.obj")),
+    ) else {
+        return;
+    };
+    let Some(ctx) = context_for_tests(&format!("gpu_parity {name}")) else {
+        return;
+    };
+    let problem = Problem::new(&noisy, name).unwrap();
+    let base = DenoiseOptions {
+        solver: SolverKind::Cg,
+        ..DenoiseOptions::default()
+    };
+    let cpu_opts = DenoiseOptions {
+        backend: Backend::Cpu,
+        ..base.clone()
+    };
+    let gpu_opts = DenoiseOptions {
+        backend: Backend::Gpu,
+        ..base
+    };
+    let t = std::time::Instant::now();
+    let cpu = run(&problem, &cpu_opts, None, &mut |_| {}).unwrap();
+    let t_cpu = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    let gpu = run(&problem, &gpu_opts, Some(&ctx), &mut |_| {}).unwrap();
+    let t_gpu = t.elapsed().as_secs_f64();
+
+    let normal_angles: Vec<f64> = cpu
+        .normals
+        .iter()
+        .zip(&gpu.normals)
+        .filter_map(|(a, b)| angle_deg(*a, *b))
+        .collect();
+    let mean_angle = mean(normal_angles.iter().copied());
+    let max_angle = normal_angles.iter().copied().fold(0.0, f64::max);
+    let diag = noisy.bbox_diagonal();
+    let max_pos = cpu
+        .positions
+        .iter()
+        .zip(&gpu.positions)
+        .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt())
+        .fold(0.0, f64::max)
+        / diag;
+    let (cpu_rep, gpu_rep) = (cpu.report.clone(), gpu.report.clone());
+    let msae_cpu = msae_deg(&cpu.into_mesh(&noisy), &clean);
+    let msae_gpu = msae_deg(&gpu.into_mesh(&noisy), &clean);
+    let msae_rel = (msae_gpu - msae_cpu).abs() / msae_cpu;
+    eprintln!(
+        "{name}: alpha {:.1} r {:.3}; ALM iterations cpu {} gpu {}, CG iterations cpu {} gpu {}",
+        cpu_rep.alpha, cpu_rep.r, cpu_rep.iterations, gpu_rep.iterations, cpu_rep.cg_iterations, gpu_rep.cg_iterations
+    );
+    eprintln!(
+        "{name}: normals GPU vs CPU mean {mean_angle:.2e} deg, max {max_angle:.2e} deg; \
+         MSAE cpu {msae_cpu:.4} deg gpu {msae_gpu:.4} deg (rel. diff {msae_rel:.2e}); \
+         max position diff {max_pos:.2e} x bbox diagonal; time cpu {t_cpu:.2} s gpu {t_gpu:.2} s ({})",
+        ctx.describe()
+    );
+    assert!(mean_angle < 0.05, "{name}: mean angle {mean_angle}");
+    assert!(msae_rel < 0.02, "{name}: MSAE differ by {msae_rel}");
+    assert!(max_pos < 1e-4, "{name}: positions differ by {max_pos} x diagonal");
+}
+
+#[test]
+fn parity_fandisk() {
+    parity("fandisk");
+}
+
+#[test]
+fn parity_bunny() {
+    parity("bunny");
+}
