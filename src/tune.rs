@@ -115,10 +115,15 @@ pub fn tune(
         }
         v
     };
-    let rounds: [(f64, i32, i32); 3] = [(2.0, 3, 3), (2f64.sqrt(), 1, 1), (2f64.powf(0.25), 1, 1)];
+    // Coarse grid (factor 2), moved while its best point lies on its edge (at most 4
+    // times), then two refinements (factors √2 and ⁴√2) around the best point.
+    let mut rounds: Vec<(f64, i32)> = vec![(2.0, 3)];
     let mut best = default;
-    for (round, &(step, ka, kr)) in rounds.iter().enumerate() {
-        let candidates: Vec<(f64, f64)> = grid(best.alpha, best.r, step, -ka..=ka, -kr..=kr)
+    let mut round = 0;
+    while round < rounds.len() {
+        let (step, k) = rounds[round];
+        let (ca, cr) = (best.alpha, best.r);
+        let candidates: Vec<(f64, f64)> = grid(ca, cr, step, -k..=k, -k..=k)
             .into_iter()
             .filter(|(a, r)| {
                 !samples
@@ -146,6 +151,15 @@ pub fn tune(
             best.msae_deg,
             if metric == TuneMetric::Ev2 { format!(", E_v2 {:.4e}", best.ev2) } else { String::new() }
         ));
+        let edge = step.powi(k) * 0.99;
+        let on_edge = best.alpha / ca > edge || ca / best.alpha > edge || best.r / cr > edge || cr / best.r > edge;
+        if step == 2.0 && on_edge && round < 4 {
+            rounds.insert(round + 1, (2.0, 2));
+        } else if step == 2.0 && rounds.len() == round + 1 {
+            rounds.push((2f64.sqrt(), 1));
+            rounds.push((2f64.powf(0.25), 1));
+        }
+        round += 1;
     }
     Ok(TuneResult {
         best,

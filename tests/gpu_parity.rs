@@ -87,6 +87,20 @@ fn parity(name: &str) {
         .filter_map(|(a, b)| angle_deg(*a, *b))
         .collect();
     let mean_angle = mean(normal_angles.iter().copied());
+    if std::env::var("DEBUG_PARITY").is_ok() {
+        let mut idx: Vec<usize> = (0..cpu.normals.len()).collect();
+        let ang = |i: usize| angle_deg(cpu.normals[i], gpu.normals[i]).unwrap_or(0.0);
+        idx.sort_by(|&a, &b| ang(b).partial_cmp(&ang(a)).unwrap());
+        for &i in idx.iter().take(8) {
+            eprintln!("face {i}: angle {:.3} area {:.3e} (mean {:.3e}) jumps {} cpu {:?} gpu {:?}", ang(i), problem.geometry.areas[i],
+                problem.geometry.areas.iter().sum::<f64>() / problem.geometry.areas.len() as f64,
+                problem.topology.jumps_of_face(i).len(), cpu.normals[i], gpu.normals[i]);
+        }
+        let c = problem.geometry.areas.iter().filter(|&&a| a < 1e-3 * problem.geometry.areas.iter().sum::<f64>() / problem.geometry.areas.len() as f64).count();
+        eprintln!("tiny faces: {c}; degenerate {}", problem.geometry.n_degenerate_faces);
+        let n_over = normal_angles.iter().filter(|&&a| a > 0.05).count();
+        eprintln!("faces over 0.05 deg: {n_over}");
+    }
     let max_angle = normal_angles.iter().copied().fold(0.0, f64::max);
     let diag = noisy.bbox_diagonal();
     let max_pos = cpu

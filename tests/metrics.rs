@@ -192,3 +192,27 @@ fn noisy_fandisk_matches_the_reference_msae() {
     assert!((r.msae_deg - 20.33).abs() < 0.05, "{r:?}");
     assert!(r.ev2 > 0.0 && r.evinf >= r.ev2);
 }
+
+/// Bunny and igea, σ = 0.2 along the normals, against the notes' "noisy input" column
+/// (21.38° and 21.62°); prints the time `compare` takes on igea (134k vertices, 269k faces).
+#[test]
+fn noisy_bunny_and_igea_match_the_reference_msae() {
+    let test = "noisy_bunny_and_igea_match_the_reference_msae";
+    for (name, expect) in [("bunny", 21.38), ("igea", 21.62)] {
+        let (Some(clean), Some(noisy)) = (
+            shared_data(test, &format!("clean/{name}.obj")),
+            shared_data(test, &format!("noisy/{name}_normal_s0.2.obj")),
+        ) else {
+            continue;
+        };
+        let clean = tvdenoise::mesh::io::read_mesh(&clean).unwrap();
+        let noisy = tvdenoise::mesh::io::read_mesh(&noisy).unwrap();
+        let t = std::time::Instant::now();
+        let r = compare(&noisy, &clean).unwrap();
+        eprintln!(
+            "{name}_normal_s0.2 vs clean: {r:?}, compare took {:.3} s",
+            t.elapsed().as_secs_f64()
+        );
+        assert!((r.msae_deg - expect).abs() < 0.05, "{name}: {r:?}");
+    }
+}
