@@ -22,6 +22,7 @@ pub mod operators;
 pub mod params;
 pub mod resources;
 pub mod render;
+pub mod report;
 pub mod solver;
 pub mod topology;
 pub mod tune;

@@ -109,7 +109,9 @@ fn empty_file_every_format() {
 fn unsupported_extension_and_none() {
     let msg = read_mesh(Path::new("model.stl")).unwrap_err().to_string();
     eprintln!("stl: {msg}");
-    assert!(msg.contains("model.stl") && msg.contains("'.stl'") && msg.contains(".obj, .off, .ply"));
+    assert!(
+        msg.contains("model.stl") && msg.contains("'.stl'") && msg.contains(".obj, .off, .ply")
+    );
     let msg = read_mesh(Path::new("model")).unwrap_err().to_string();
     eprintln!("no ext: {msg}");
     assert!(msg.contains("no file extension"));
@@ -121,15 +123,37 @@ fn unsupported_extension_and_none() {
 
 #[test]
 fn content_of_another_format() {
-    read_err("ply_inside.obj", PLY_HEAD.as_bytes(), &["not a valid OBJ", "PLY"]);
-    read_err("off_inside.obj", b"OFF\n3 1 0\n", &["not a valid OBJ", "OFF"]);
-    read_err("obj_inside.off", b"v 0 0 0\nf 1 1 1\n", &["not a valid OFF", "OBJ"]);
-    read_err("obj_inside.ply", b"v 0 0 0\nf 1 1 1\n", &["not a PLY file", "'ply' magic", "OBJ"]);
-    let garbage: Vec<u8> = (0..4096u32).map(|i| (i.wrapping_mul(2654435761) >> 13) as u8).collect();
+    read_err(
+        "ply_inside.obj",
+        PLY_HEAD.as_bytes(),
+        &["not a valid OBJ", "PLY"],
+    );
+    read_err(
+        "off_inside.obj",
+        b"OFF\n3 1 0\n",
+        &["not a valid OBJ", "OFF"],
+    );
+    read_err(
+        "obj_inside.off",
+        b"v 0 0 0\nf 1 1 1\n",
+        &["not a valid OFF", "OBJ"],
+    );
+    read_err(
+        "obj_inside.ply",
+        b"v 0 0 0\nf 1 1 1\n",
+        &["not a PLY file", "'ply' magic", "OBJ"],
+    );
+    let garbage: Vec<u8> = (0..4096u32)
+        .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
+        .collect();
     read_err("garbage.obj", &garbage, &["binary data"]);
     read_err("garbage.off", &garbage, &["binary data"]);
     read_err("garbage.ply", &garbage, &["not a PLY file"]);
-    read_err("words.off", b"hello world\n", &["line 1", "expected an OFF header", "'hello'"]);
+    read_err(
+        "words.off",
+        b"hello world\n",
+        &["line 1", "expected an OFF header", "'hello'"],
+    );
 }
 
 // ---- truncated files and lying header counts ----
@@ -146,14 +170,22 @@ fn truncated_off() {
         b"OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
         &["file ends after 1 of the 2 faces"],
     );
-    read_err("header_only.off", b"OFF\n", &["file ends before the vertex and face counts"]);
+    read_err(
+        "header_only.off",
+        b"OFF\n",
+        &["file ends before the vertex and face counts"],
+    );
 }
 
 #[test]
 fn truncated_ply_ascii_and_header() {
     let mut s = PLY_HEAD.to_string();
     s.push_str("0 0 0\n1 0 0\n");
-    read_err("short.ply", s.as_bytes(), &["header declares 3 vertex, 1 face", "truncated"]);
+    read_err(
+        "short.ply",
+        s.as_bytes(),
+        &["header declares 3 vertex, 1 face", "truncated"],
+    );
     read_err(
         "no_end.ply",
         b"ply\nformat ascii 1.0\nelement vertex 3\n",
@@ -161,7 +193,11 @@ fn truncated_ply_ascii_and_header() {
     );
     let mut s = PLY_HEAD.to_string();
     s.push_str("0 0 0\n1 0 0\n0 1 0\n3 0 1\n");
-    read_err("short_line.ply", s.as_bytes(), &["line 13", "face 0", "the line ends after 3 values"]);
+    read_err(
+        "short_line.ply",
+        s.as_bytes(),
+        &["line 13", "face 0", "the line ends after 3 values"],
+    );
 }
 
 #[test]
@@ -169,11 +205,23 @@ fn binary_ply_with_short_payload() {
     // The header's counts need more bytes than follow it: caught before reading.
     let mut b = binary_ply(3, 1, &TRI, &[&[0, 1, 2]]);
     b.truncate(b.len() - 20);
-    read_err("cut.ply", &b, &["header declares 3 vertex, 1 face", "only", "bytes follow it"]);
+    read_err(
+        "cut.ply",
+        &b,
+        &[
+            "header declares 3 vertex, 1 face",
+            "only",
+            "bytes follow it",
+        ],
+    );
     // Enough bytes for the minimum (lists of length 0) but the data stop inside a face.
     let mut b = binary_ply(3, 3, &TRI, &[&[0, 1, 2], &[0, 1, 2], &[0, 1, 2]]);
     b.truncate(b.len() - 6);
-    read_err("cut_face.ply", &b, &["face 2", "file ends", "binary payload too short"]);
+    read_err(
+        "cut_face.ply",
+        &b,
+        &["face 2", "file ends", "binary payload too short"],
+    );
 }
 
 #[test]
@@ -195,11 +243,19 @@ fn header_counts_that_lie() {
     read_err(
         "few_verts.ply",
         s.as_bytes(),
-        &["line 12", "face 0", "do the header's counts match the data?"],
+        &[
+            "line 12",
+            "face 0",
+            "do the header's counts match the data?",
+        ],
     );
     // ASCII PLY with one face too many.
     let s = PLY_HEAD.to_string() + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 2 1 0\n";
-    read_err("extra_face.ply", s.as_bytes(), &["line 14", "data after the last element"]);
+    read_err(
+        "extra_face.ply",
+        s.as_bytes(),
+        &["line 14", "data after the last element"],
+    );
     // Binary PLY with bytes after the last declared element.
     let mut b = binary_ply(3, 1, &TRI, &[&[0, 1, 2]]);
     b.extend_from_slice(&[1, 2, 3, 4, 5]);
@@ -209,8 +265,16 @@ fn header_counts_that_lie() {
     read_err("huge.ply", &b, &["4000000000 vertex", "bytes follow it"]);
     let b = binary_ply(u32::MAX, u32::MAX, &TRI, &[&[0, 1, 2]]);
     read_err("huge2.ply", &b, &["4294967295 vertex, 4294967295 face"]);
-    read_err("huge.off", b"OFF\n4000000000 4000000000 0\n0 0 0\n", &["file ends after 1 of the 4000000000 vertices"]);
-    read_err("toomany.off", b"OFF\n5000000000 1 0\n", &["line 2", "too many for 32-bit"]);
+    read_err(
+        "huge.off",
+        b"OFF\n4000000000 4000000000 0\n0 0 0\n",
+        &["file ends after 1 of the 4000000000 vertices"],
+    );
+    read_err(
+        "toomany.off",
+        b"OFF\n5000000000 1 0\n",
+        &["line 2", "too many for 32-bit"],
+    );
 }
 
 // ---- bad values ----
@@ -222,7 +286,11 @@ fn indices_out_of_range_or_negative() {
         b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 9\n",
         &["line 5", "vertex index 9 is out of range", "3 'v' records"],
     );
-    read_err("zero.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", &["line 4", "index 0 is invalid"]);
+    read_err(
+        "zero.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n",
+        &["line 4", "index 0 is invalid"],
+    );
     read_err(
         "relative.obj",
         b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n",
@@ -244,63 +312,136 @@ fn indices_out_of_range_or_negative() {
         &["line 6", "vertex index -1 is negative"],
     );
     let s = PLY_HEAD.to_string() + "0 0 0\n1 0 0\n0 1 0\n3 0 1 5\n";
-    read_err("range.ply", s.as_bytes(), &["line 13", "face 0", "vertex index 5 is out of range"]);
+    read_err(
+        "range.ply",
+        s.as_bytes(),
+        &["line 13", "face 0", "vertex index 5 is out of range"],
+    );
     let b = binary_ply(3, 1, &TRI, &[&[0, -2, 1]]);
-    read_err("negative.ply", &b, &["face 0", "vertex index -2 is negative"]);
+    read_err(
+        "negative.ply",
+        &b,
+        &["face 0", "vertex index -2 is negative"],
+    );
 }
 
 #[test]
 fn non_numeric_fields() {
-    read_err("v.obj", b"v 0 0 0\nv 1 x 0\n", &["line 2", "'x' is not a number"]);
-    read_err("f.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 two 3\n", &["line 4", "'two' is not an integer"]);
+    read_err(
+        "v.obj",
+        b"v 0 0 0\nv 1 x 0\n",
+        &["line 2", "'x' is not a number"],
+    );
+    read_err(
+        "f.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 two 3\n",
+        &["line 4", "'two' is not an integer"],
+    );
     read_err("few.obj", b"v 0 0\n", &["line 1", "'v' has 2 values"]);
-    read_err("corner.obj", b"v 0 0 0\nf 1/1/1/1 1 1\n", &["line 2", "'1/1/1/1'"]);
+    read_err(
+        "corner.obj",
+        b"v 0 0 0\nf 1/1/1/1 1 1\n",
+        &["line 2", "'1/1/1/1'"],
+    );
     read_err(
         "v.off",
         format!("{TRI_OFF_HEADER}0 0 0\n1 zero 0\n0 1 0\n3 0 1 2\n").as_bytes(),
         &["line 4", "vertex 1", "'zero' is not a number"],
     );
-    read_err("count.off", b"OFF\nthree 1 0\n", &["line 2", "vertex count", "'three'"]);
+    read_err(
+        "count.off",
+        b"OFF\nthree 1 0\n",
+        &["line 2", "vertex count", "'three'"],
+    );
     let s = PLY_HEAD.to_string() + "0 0 0\n1 0 0\n0 one 0\n3 0 1 2\n";
-    read_err("v.ply", s.as_bytes(), &["line 12", "vertex 2", "'one' is not a number"]);
+    read_err(
+        "v.ply",
+        s.as_bytes(),
+        &["line 12", "vertex 2", "'one' is not a number"],
+    );
     let s = PLY_HEAD.replace("element vertex 3", "element vertex three");
-    read_err("count.ply", s.as_bytes(), &["line 3", "element count", "'three'"]);
+    read_err(
+        "count.ply",
+        s.as_bytes(),
+        &["line 3", "element count", "'three'"],
+    );
     let s = PLY_HEAD.replace("property float y", "property real y");
-    read_err("type.ply", s.as_bytes(), &["line 5", "unknown property type 'real'"]);
+    read_err(
+        "type.ply",
+        s.as_bytes(),
+        &["line 5", "unknown property type 'real'"],
+    );
 }
 
 #[test]
 fn non_finite_coordinates() {
-    read_err("nan.obj", b"v 0 0 0\nv nan 0 0\n", &["line 2", "'nan' is not finite"]);
-    read_err("inf.obj", b"v 0 0 inf\n", &["line 1", "'inf' is not finite"]);
-    read_err("overflow.obj", b"v 0 1e999 0\n", &["line 1", "'1e999' is not finite"]);
+    read_err(
+        "nan.obj",
+        b"v 0 0 0\nv nan 0 0\n",
+        &["line 2", "'nan' is not finite"],
+    );
+    read_err(
+        "inf.obj",
+        b"v 0 0 inf\n",
+        &["line 1", "'inf' is not finite"],
+    );
+    read_err(
+        "overflow.obj",
+        b"v 0 1e999 0\n",
+        &["line 1", "'1e999' is not finite"],
+    );
     read_err(
         "inf.off",
         format!("{TRI_OFF_HEADER}0 0 0\n1 0 -inf\n0 1 0\n3 0 1 2\n").as_bytes(),
         &["line 4", "'-inf' is not finite"],
     );
-    let b = binary_ply(3, 1, &[[0.0; 3], [f32::NAN, 0.0, 0.0], [0.0; 3]], &[&[0, 1, 2]]);
-    read_err("nan.ply", &b, &["vertex 1", "coordinate x = NaN is not finite"]);
+    let b = binary_ply(
+        3,
+        1,
+        &[[0.0; 3], [f32::NAN, 0.0, 0.0], [0.0; 3]],
+        &[&[0, 1, 2]],
+    );
+    read_err(
+        "nan.ply",
+        &b,
+        &["vertex 1", "coordinate x = NaN is not finite"],
+    );
 }
 
 #[test]
 fn faces_with_fewer_than_three_vertices() {
-    read_err("line.obj", b"v 0 0 0\nv 1 0 0\nf 1 2\n", &["line 3", "face has 2 vertices"]);
+    read_err(
+        "line.obj",
+        b"v 0 0 0\nv 1 0 0\nf 1 2\n",
+        &["line 3", "face has 2 vertices"],
+    );
     read_err(
         "two.off",
         format!("{TRI_OFF_HEADER}0 0 0\n1 0 0\n0 1 0\n2 0 1\n").as_bytes(),
         &["line 6", "face 0", "face has 2 vertices"],
     );
     let s = PLY_HEAD.to_string() + "0 0 0\n1 0 0\n0 1 0\n2 0 1\n";
-    read_err("two.ply", s.as_bytes(), &["line 13", "face 0", "has 2 vertices"]);
+    read_err(
+        "two.ply",
+        s.as_bytes(),
+        &["line 13", "face 0", "has 2 vertices"],
+    );
     let b = binary_ply(3, 1, &TRI, &[&[0]]);
     read_err("one.ply", &b, &["face 0", "has 1 vertex"]);
 }
 
 #[test]
 fn mesh_with_no_faces() {
-    read_err("points.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\n", &["has no faces: nothing to denoise"]);
-    read_err("points.off", b"OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n", &["has no faces: nothing to denoise"]);
+    read_err(
+        "points.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\n",
+        &["has no faces: nothing to denoise"],
+    );
+    read_err(
+        "points.off",
+        b"OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n",
+        &["has no faces: nothing to denoise"],
+    );
     let b = binary_ply(3, 0, &TRI, &[]);
     read_err("points.ply", &b, &["has no faces: nothing to denoise"]);
     read_err("comments.obj", b"# nothing here\n\n", &["has no faces"]);
@@ -354,7 +495,10 @@ fn check_output_refuses_the_input() {
         assert!(e.to_string().contains("is the input file"));
     }
     assert!(check_output(Some(&input), &dir.join("out.obj"), false).is_ok());
-    assert!(tmp_files(&dir).is_empty(), "the writability probe left a file");
+    assert!(
+        tmp_files(&dir).is_empty(),
+        "the writability probe left a file"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -536,7 +680,10 @@ fn child_write_until_interrupted() {
         return;
     };
     assert!(tvdenoise::mesh::io::install_interrupt_cleanup());
-    assert!(tvdenoise::mesh::io::install_interrupt_cleanup(), "second call is harmless");
+    assert!(
+        tvdenoise::mesh::io::install_interrupt_cleanup(),
+        "second call is harmless"
+    );
     let m = big_mesh(400);
     let target = Path::new(&dir).join("out.ply");
     let opts = WriteOptions {

@@ -93,8 +93,11 @@ fn arb_mesh() -> impl Strategy<Value = Mesh> {
                     );
                 }
                 if attrs & 2 != 0 {
-                    m.attributes.texcoords =
-                        Some((0..n).map(|i| [i as f32 * 0.37, 1.0 / (i + 1) as f32]).collect());
+                    m.attributes.texcoords = Some(
+                        (0..n)
+                            .map(|i| [i as f32 * 0.37, 1.0 / (i + 1) as f32])
+                            .collect(),
+                    );
                 }
                 m
             })
@@ -158,7 +161,8 @@ fn arb_mutation() -> impl Strategy<Value = Mutation> {
         (any::<usize>(), 1usize..64).prop_map(|(p, n)| Mutation::Delete(p, n)),
         any::<usize>().prop_map(Mutation::Truncate),
         (any::<usize>(), 1usize..200).prop_map(|(p, n)| Mutation::DuplicateRange(p, n)),
-        (any::<usize>(), proptest::sample::select(&NASTY[..])).prop_map(|(k, t)| Mutation::Token(k, t)),
+        (any::<usize>(), proptest::sample::select(&NASTY[..]))
+            .prop_map(|(k, t)| Mutation::Token(k, t)),
     ]
 }
 
@@ -212,11 +216,8 @@ fn apply(bytes: &mut Vec<u8>, m: &Mutation) {
 }
 
 /// Runs a property, printing how many cases ran and how long it took.
-fn run<S: Strategy>(
-    label: &str,
-    strategy: S,
-    test: impl Fn(S::Value) -> Result<(), TestCaseError>,
-) where
+fn run<S: Strategy>(label: &str, strategy: S, test: impl Fn(S::Value) -> Result<(), TestCaseError>)
+where
     S::Value: std::fmt::Debug,
 {
     let t = Instant::now();
@@ -287,20 +288,24 @@ fn mutated_valid_files_never_panic() {
 
 #[test]
 fn random_meshes_round_trip_bit_exactly() {
-    run("round trip", arb_file_with_mesh(), |(m, bytes, format, name)| {
-        let back = read_mesh_from(&bytes[..], format, Path::new(name), bytes.len() as u64)
-            .map_err(|e| TestCaseError::fail(e.to_string()))?;
-        prop_assert_eq!(back.positions.len(), m.positions.len());
-        for (p, q) in m.positions.iter().zip(&back.positions) {
-            prop_assert_eq!(p.map(f64::to_bits), q.map(f64::to_bits));
-        }
-        prop_assert_eq!(&back.faces, &m.faces);
-        prop_assert_eq!(&back.attributes.colors, &m.attributes.colors);
-        if m.attributes.texcoords.is_some() {
-            prop_assert_eq!(&back.attributes.texcoords, &m.attributes.texcoords);
-        }
-        Ok(())
-    });
+    run(
+        "round trip",
+        arb_file_with_mesh(),
+        |(m, bytes, format, name)| {
+            let back = read_mesh_from(&bytes[..], format, Path::new(name), bytes.len() as u64)
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
+            prop_assert_eq!(back.positions.len(), m.positions.len());
+            for (p, q) in m.positions.iter().zip(&back.positions) {
+                prop_assert_eq!(p.map(f64::to_bits), q.map(f64::to_bits));
+            }
+            prop_assert_eq!(&back.faces, &m.faces);
+            prop_assert_eq!(&back.attributes.colors, &m.attributes.colors);
+            if m.attributes.texcoords.is_some() {
+                prop_assert_eq!(&back.attributes.texcoords, &m.attributes.texcoords);
+            }
+            Ok(())
+        },
+    );
 }
 
 fn arb_file_with_mesh() -> impl Strategy<Value = (Mesh, Vec<u8>, Format, &'static str)> {

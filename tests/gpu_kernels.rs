@@ -120,7 +120,8 @@ fn rel3(gpu: [f32; 4], cpu: V3) -> f64 {
 fn angle_deg(a: V3, b: V3) -> f64 {
     let c = operators_cross(a, b);
     let s = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
-    s.atan2(a[0] * b[0] + a[1] * b[1] + a[2] * b[2]).to_degrees()
+    s.atan2(a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+        .to_degrees()
 }
 
 fn operators_cross(a: V3, b: V3) -> V3 {
@@ -151,7 +152,12 @@ fn check_kernels(ctx: &GpuContext, problem: &Problem, label: &str, opts: GpuOpti
     gpu.upload_face(FaceField::Normals, &n).unwrap();
     gpu.run_stages(&[Stage::Jumps]).unwrap();
     let j_gpu = gpu.read_edge(EdgeField::Jumps).unwrap();
-    report(label, "jumps", max_abs(&j_gpu, &operators::jump(topo, &n)), 1e-6);
+    report(
+        label,
+        "jumps",
+        max_abs(&j_gpu, &operators::jump(topo, &n)),
+        1e-6,
+    );
 
     // Weights (eq. 9).
     let jumps = rng.field(ne, 1.2);
@@ -159,7 +165,11 @@ fn check_kernels(ctx: &GpuContext, problem: &Problem, label: &str, opts: GpuOpti
     gpu.run_stages(&[Stage::Weights]).unwrap();
     let w_gpu = gpu.read_weights().unwrap();
     let w_cpu = filter::weights(&jumps);
-    let err = w_gpu.iter().zip(&w_cpu).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let err = w_gpu
+        .iter()
+        .zip(&w_cpu)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
     report(label, "weights", err, 1e-6);
 
     // Shrinkage (eq. 15), with weights in [0, 1] and λ of the size r·jumps.
@@ -184,8 +194,21 @@ fn check_kernels(ctx: &GpuContext, problem: &Problem, label: &str, opts: GpuOpti
     gpu.upload_edge(EdgeField::Lambda, &lambda).unwrap();
     gpu.run_stages(&[Stage::Rhs]).unwrap();
     let b_gpu = gpu.read_face(FaceField::Rhs).unwrap();
-    let b_cpu = filter::rhs(topo, geom, &problem.normals_in, &lambda, &p_cpu, params.alpha, params.r);
-    report(label, "rhs (rel. to max |b|)", max_abs(&b_gpu, &b_cpu) / max_norm(&b_cpu), 1e-5);
+    let b_cpu = filter::rhs(
+        topo,
+        geom,
+        &problem.normals_in,
+        &lambda,
+        &p_cpu,
+        params.alpha,
+        params.r,
+    );
+    report(
+        label,
+        "rhs (rel. to max |b|)",
+        max_abs(&b_gpu, &b_cpu) / max_norm(&b_cpu),
+        1e-5,
+    );
 
     // Normalisation, with a zero row.
     let mut n2 = rng.field(nf, 1.0);
@@ -204,7 +227,12 @@ fn check_kernels(ctx: &GpuContext, problem: &Problem, label: &str, opts: GpuOpti
     let y_gpu = gpu.read_face(FaceField::CgQ).unwrap();
     let mut y_cpu = vec![[0.0; 3]; nf];
     a.mul(&x, &mut y_cpu);
-    report(label, "spmv (rel. to max |Ax|)", max_abs(&y_gpu, &y_cpu) / max_norm(&y_cpu), 1e-5);
+    report(
+        label,
+        "spmv (rel. to max |Ax|)",
+        max_abs(&y_gpu, &y_cpu) / max_norm(&y_cpu),
+        1e-5,
+    );
 
     // Jacobi z = r / diag(A), and the residual r = b − q.
     let r = rng.field(nf, 1.0);
@@ -219,17 +247,31 @@ fn check_kernels(ctx: &GpuContext, problem: &Problem, label: &str, opts: GpuOpti
             [v[0] * inv, v[1] * inv, v[2] * inv]
         })
         .collect();
-    report(label, "jacobi (rel. to max |z|)", max_abs(&z_gpu, &z_cpu) / max_norm(&z_cpu), 1e-6);
+    report(
+        label,
+        "jacobi (rel. to max |z|)",
+        max_abs(&z_gpu, &z_cpu) / max_norm(&z_cpu),
+        1e-6,
+    );
     let (bq, q) = (rng.field(nf, 1.0), rng.field(nf, 1.0));
     gpu.upload_face(FaceField::Rhs, &bq).unwrap();
     gpu.upload_face(FaceField::CgQ, &q).unwrap();
     gpu.run_stages(&[Stage::CgResidual]).unwrap();
     let res_gpu = gpu.read_face(FaceField::CgR).unwrap();
-    let res_cpu: Vec<V3> = bq.iter().zip(&q).map(|(b, q)| [b[0] - q[0], b[1] - q[1], b[2] - q[2]]).collect();
+    let res_cpu: Vec<V3> = bq
+        .iter()
+        .zip(&q)
+        .map(|(b, q)| [b[0] - q[0], b[1] - q[1], b[2] - q[2]])
+        .collect();
     report(label, "cg residual", max_abs(&res_gpu, &res_cpu), 1e-6);
 
     // Two-stage reductions: b·b, p·q, r·z and r·r per channel.
-    let (rr_, zz, pp, qq) = (rng.field(nf, 1.0), rng.field(nf, 1.0), rng.field(nf, 1.0), rng.field(nf, 1.0));
+    let (rr_, zz, pp, qq) = (
+        rng.field(nf, 1.0),
+        rng.field(nf, 1.0),
+        rng.field(nf, 1.0),
+        rng.field(nf, 1.0),
+    );
     gpu.upload_face(FaceField::CgR, &rr_).unwrap();
     gpu.upload_face(FaceField::CgZ, &zz).unwrap();
     gpu.upload_face(FaceField::CgP, &pp).unwrap();
@@ -252,13 +294,21 @@ fn check_kernels(ctx: &GpuContext, problem: &Problem, label: &str, opts: GpuOpti
         (0..3)
             .map(|c| {
                 let e = (steer.sums[SLOT_PQ as usize][c] as f64 - dot3(&pp, &qq)[c]).abs();
-                e / pp.iter().zip(&qq).map(|(a, b)| (a[c] * b[c]).abs()).sum::<f64>()
+                e / pp
+                    .iter()
+                    .zip(&qq)
+                    .map(|(a, b)| (a[c] * b[c]).abs())
+                    .sum::<f64>()
             })
             .fold(0.0, f64::max),
         (0..3)
             .map(|c| {
                 let e = (steer.sums[SLOT_RZ as usize][c] as f64 - dot3(&rr_, &zz)[c]).abs();
-                e / rr_.iter().zip(&zz).map(|(a, b)| (a[c] * b[c]).abs()).sum::<f64>()
+                e / rr_
+                    .iter()
+                    .zip(&zz)
+                    .map(|(a, b)| (a[c] * b[c]).abs())
+                    .sum::<f64>()
             })
             .fold(0.0, f64::max),
     ]
@@ -270,10 +320,16 @@ fn check_kernels(ctx: &GpuContext, problem: &Problem, label: &str, opts: GpuOpti
     let (na, nb) = (rng.field(nf, 1.0), rng.field(nf, 1.0));
     gpu.upload_face(FaceField::Normals, &na).unwrap();
     gpu.upload_face(FaceField::NormalsPrev, &nb).unwrap();
-    gpu.run_stages(&[Stage::ChangePartial, Stage::FinalChange]).unwrap();
+    gpu.run_stages(&[Stage::ChangePartial, Stage::FinalChange])
+        .unwrap();
     let change_gpu = gpu.read_steer().unwrap().total(SLOT_CHANGE);
     let change_cpu = operators::dist2_v(geom, &na, &nb);
-    report(label, "change ||N-N'||^2_V (rel.)", (change_gpu - change_cpu).abs() / change_cpu, 1e-5);
+    report(
+        label,
+        "change ||N-N'||^2_V (rel.)",
+        (change_gpu - change_cpu).abs() / change_cpu,
+        1e-5,
+    );
 
     // One CG solve of the first N-subproblem, warm-started at N_in, vs the f64 CG.
     gpu.reset().unwrap();
@@ -281,15 +337,31 @@ fn check_kernels(ctx: &GpuContext, problem: &Problem, label: &str, opts: GpuOpti
     let stats_gpu = gpu.solve().unwrap();
     let x_gpu = gpu.read_face(FaceField::Normals).unwrap();
     let zero = vec![[0.0; 3]; ne];
-    let b0 = filter::rhs(topo, geom, &problem.normals_in, &zero, &zero, params.alpha, params.r);
+    let b0 = filter::rhs(
+        topo,
+        geom,
+        &problem.normals_in,
+        &zero,
+        &zero,
+        params.alpha,
+        params.r,
+    );
     let mut cg = CgSolver::new(a, params.cg_tolerance, params.cg_max_iterations);
     let mut x_cpu = problem.normals_in.clone();
     let stats_cpu = cg.solve(&b0, &mut x_cpu).unwrap();
     eprintln!(
         "{label:>10} cg iterations gpu {} cpu {}, residual gpu {:.2e} cpu {:.2e}",
-        stats_gpu.iterations, stats_cpu.iterations, stats_gpu.relative_residual, stats_cpu.relative_residual
+        stats_gpu.iterations,
+        stats_cpu.iterations,
+        stats_gpu.relative_residual,
+        stats_cpu.relative_residual
     );
-    report(label, "cg solve (rel. to max |x|)", max_abs(&x_gpu, &x_cpu) / max_norm(&x_cpu), 1e-4);
+    report(
+        label,
+        "cg solve (rel. to max |x|)",
+        max_abs(&x_gpu, &x_cpu) / max_norm(&x_cpu),
+        1e-4,
+    );
     assert!(
         stats_gpu.iterations.abs_diff(stats_cpu.iterations) <= 2,
         "CG iteration counts differ: gpu {} cpu {}",
@@ -303,12 +375,28 @@ fn check_kernels(ctx: &GpuContext, problem: &Problem, label: &str, opts: GpuOpti
     gpu.upload_face(FaceField::Normals, &normals).unwrap();
     let one_gpu = gpu.update_vertices(Some(&problem.positions), 1).unwrap();
     let mut one_cpu = problem.positions.clone();
-    tvdenoise::vertex_update::step(topo, &problem.faces, &normals, &problem.positions, &mut one_cpu);
-    report(label, "vertex update, 1 step", max_abs(&one_gpu, &one_cpu), 1e-6);
+    tvdenoise::vertex_update::step(
+        topo,
+        &problem.faces,
+        &normals,
+        &problem.positions,
+        &mut one_cpu,
+    );
+    report(
+        label,
+        "vertex update, 1 step",
+        max_abs(&one_gpu, &one_cpu),
+        1e-6,
+    );
     let many_gpu = gpu.update_vertices(Some(&problem.positions), 35).unwrap();
     let mut many_cpu = problem.positions.clone();
     tvdenoise::vertex_update::update_vertices(topo, &problem.faces, &normals, &mut many_cpu, 35);
-    report(label, "vertex update, 35 steps", max_abs(&many_gpu, &many_cpu), 2e-5);
+    report(
+        label,
+        "vertex update, 35 steps",
+        max_abs(&many_gpu, &many_cpu),
+        2e-5,
+    );
 
     // Three ALM iterations, step by step, vs the CPU filter with the CG solver.
     gpu.reset().unwrap();
@@ -371,7 +459,12 @@ fn two_dimensional_dispatch() {
         ..params_for(&problem)
     };
     let gpu2 = GpuFilter::with_options(&ctx, &problem, &params, forced).unwrap();
-    for stage in [Stage::Jumps, Stage::Rhs, Stage::VertexUpdate(0), Stage::PartialRzRr] {
+    for stage in [
+        Stage::Jumps,
+        Stage::Rhs,
+        Stage::VertexUpdate(0),
+        Stage::PartialRzRr,
+    ] {
         let (x, y) = gpu2.dispatch_dims(stage).unwrap();
         eprintln!("{stage:?}: {x} x {y} workgroups");
         assert!(x <= 10 && y > 1, "{stage:?} is not a 2D dispatch");

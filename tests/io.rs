@@ -24,12 +24,6 @@ fn temp_dir(tag: &str) -> PathBuf {
     d
 }
 
-fn write_file(dir: &Path, name: &str, content: &[u8]) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, content).unwrap();
-    p
-}
-
 fn read_str(name: &str, content: &str) -> tvdenoise::Result<Mesh> {
     let format = Format::from_path(Path::new(name)).unwrap();
     read_mesh_from(
@@ -114,7 +108,12 @@ fn round_trip_keeps_colours() {
     let colors: Vec<[f32; 4]> = (0..m.positions.len())
         .map(|i| {
             let k = (i * 40) as f32;
-            [k / 255.0, (255.0 - k) / 255.0, 1.0, if i == 2 { 0.0 } else { 1.0 }]
+            [
+                k / 255.0,
+                (255.0 - k) / 255.0,
+                1.0,
+                if i == 2 { 0.0 } else { 1.0 },
+            ]
         })
         .collect();
     m.attributes.colors = Some(colors.clone());
@@ -170,7 +169,10 @@ fn obj_corner_texcoords_survive_an_obj_round_trip() {
     let ct = m.attributes.corner_texcoords.clone().unwrap();
     assert_eq!(ct.uvs.len(), 6);
     assert_eq!(ct.corners, vec![[0, 1, 2], [0, 2, 3], [4, 5, 2]]);
-    assert_eq!(m.attributes.texcoords, None, "a seam has no per-vertex mapping");
+    assert_eq!(
+        m.attributes.texcoords, None,
+        "a seam has no per-vertex mapping"
+    );
     let back = round_trip(&m, "seam.obj", false);
     assert_same_geometry(&m, &back);
     assert_eq!(back.attributes.corner_texcoords, Some(ct.clone()));
@@ -198,7 +200,8 @@ fn obj_corners_without_texcoords_are_marked_none() {
 #[test]
 fn polygons_are_fan_triangulated() {
     let expect = vec![[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 5], [0, 5, 6]];
-    let obj = "v 0 0 0\nv 1 0 0\nv 2 1 0\nv 1 2 0\nv 0 2 0\nv -1 1 0\nv 3 3 3\nf 1 2 3 4\nf 1 4 5 6\n";
+    let obj =
+        "v 0 0 0\nv 1 0 0\nv 2 1 0\nv 1 2 0\nv 0 2 0\nv -1 1 0\nv 3 3 3\nf 1 2 3 4\nf 1 4 5 6\n";
     let m = read_str("poly.obj", obj).unwrap();
     assert_eq!(m.faces, vec![[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 5]]);
     assert_eq!(m.positions.len(), 7);
@@ -323,7 +326,11 @@ fn cross_format_conversion_keeps_everything_the_formats_share() {
 fn write_mesh_to_a_buffer_matches_the_file() {
     let m = awkward_mesh();
     let dir = temp_dir("buf");
-    for (name, format) in [("x.obj", Format::Obj), ("x.off", Format::Off), ("x.ply", Format::Ply)] {
+    for (name, format) in [
+        ("x.obj", Format::Obj),
+        ("x.off", Format::Off),
+        ("x.ply", Format::Ply),
+    ] {
         let p = dir.join(name);
         write_mesh(&p, &m, &WriteOptions::default()).unwrap();
         let mut buf = Vec::new();
@@ -361,12 +368,23 @@ fn off_variants() {
     assert_eq!(same_line.faces, vec![[0, 1, 2]]);
     let no_keyword = read_str("n.off", "3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").unwrap();
     assert_eq!(no_keyword.positions.len(), 3);
-    let noff = read_str("nn.off", "NOFF\n3 1 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n3 0 1 2\n").unwrap();
+    let noff = read_str(
+        "nn.off",
+        "NOFF\n3 1 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n3 0 1 2\n",
+    )
+    .unwrap();
     assert_eq!(noff.positions[1], [1.0, 0.0, 0.0]);
-    let st = read_str("st.off", "STOFF\n3 1 0\n0 0 0 0 0\n1 0 0 1 0\n0 1 0 0 1\n3 0 1 2\n").unwrap();
+    let st = read_str(
+        "st.off",
+        "STOFF\n3 1 0\n0 0 0 0 0\n1 0 0 1 0\n0 1 0 0 1\n3 0 1 2\n",
+    )
+    .unwrap();
     assert_eq!(st.attributes.texcoords.unwrap()[2], [0.0, 1.0]);
     let h = read_str("h.off", "4OFF\n3 1 0\n2 0 0 2\n1 0 0 1\n0 3 0 3\n3 0 1 2\n").unwrap();
-    assert_eq!(h.positions, vec![[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+    assert_eq!(
+        h.positions,
+        vec![[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+    );
     let nd = read_str("d.off", "nOFF\n3\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").unwrap();
     assert_eq!(nd.faces.len(), 1);
 }
@@ -400,9 +418,14 @@ element edge 1\nproperty int vertex1\nproperty int vertex2\nend_header\n"
     b.push(2);
     put!(7i16);
     put!(-8i16);
-    for (i, (x, y, z)) in [(0.1f64, 0.0f32, 0i16), (1.0, 0.0, 0), (1.0, 1.0, 0), (0.0, 1.0, -3)]
-        .into_iter()
-        .enumerate()
+    for (i, (x, y, z)) in [
+        (0.1f64, 0.0f32, 0i16),
+        (1.0, 0.0, 0),
+        (1.0, 1.0, 0),
+        (0.0, 1.0, -3),
+    ]
+    .into_iter()
+    .enumerate()
     {
         put!(x);
         put!(y);
@@ -435,8 +458,13 @@ element edge 1\nproperty int vertex1\nproperty int vertex2\nend_header\n"
 fn ply_binary_both_endians_with_unknown_elements_and_types() {
     for be in [false, true] {
         let bytes = binary_ply(be);
-        let m = read_mesh_from(&bytes[..], Format::Ply, Path::new("x.ply"), bytes.len() as u64)
-            .unwrap_or_else(|e| panic!("big_endian={be}: {e}"));
+        let m = read_mesh_from(
+            &bytes[..],
+            Format::Ply,
+            Path::new("x.ply"),
+            bytes.len() as u64,
+        )
+        .unwrap_or_else(|e| panic!("big_endian={be}: {e}"));
         assert_eq!(m.positions[0], [0.1, 0.0, 0.0]);
         assert_eq!(m.positions[3], [0.0, 1.0, -3.0]);
         assert_eq!(m.faces, vec![[0, 1, 2], [0, 2, 3], [3, 2, 1]]);
@@ -469,10 +497,16 @@ fn shared_test_meshes_read_with_documented_counts() {
         if std::env::var("CI").as_deref() == Ok("true") {
             panic!("../shared/data is missing and CI=true");
         }
-        eprintln!("SKIPPED shared_test_meshes_read_with_documented_counts: ../shared/data is absent");
+        eprintln!(
+            "SKIPPED shared_test_meshes_read_with_documented_counts: ../shared/data is absent"
+        );
         return;
     }
-    let expected = [("fandisk", 6475, 12946), ("bunny", 34834, 69451), ("igea", 134345, 268686)];
+    let expected = [
+        ("fandisk", 6475, 12946),
+        ("bunny", 34834, 69451),
+        ("igea", 134345, 268686),
+    ];
     for (name, v, f) in expected {
         let clean = root.join(format!("clean/{name}.obj"));
         let m = read_mesh(&clean).unwrap_or_else(|e| panic!("{e}"));
@@ -483,7 +517,10 @@ fn shared_test_meshes_read_with_documented_counts() {
             if file.starts_with(&format!("{name}_")) && file.ends_with(".obj") {
                 let n = read_mesh(&p).unwrap_or_else(|e| panic!("{e}"));
                 assert_eq!((n.positions.len(), n.faces.len()), (v, f), "{file}");
-                assert_eq!(n.faces, m.faces, "{file}: noisy and clean share connectivity");
+                assert_eq!(
+                    n.faces, m.faces,
+                    "{file}: noisy and clean share connectivity"
+                );
             }
         }
     }

@@ -55,9 +55,17 @@ fn binding_table_matches_the_wgsl() {
         // The embedded source is the file on disk.
         let on_disk = std::fs::read_to_string(Path::new("shaders").join(k.file))
             .unwrap_or_else(|e| panic!("{}: {e}", k.file));
-        assert_eq!(on_disk, k.source, "{}: embedded source differs from the file", k.file);
+        assert_eq!(
+            on_disk, k.source,
+            "{}: embedded source differs from the file",
+            k.file
+        );
         let module = validate(k.file, &compose(k.source));
-        let entries: Vec<_> = module.entry_points.iter().map(|e| e.name.as_str()).collect();
+        let entries: Vec<_> = module
+            .entry_points
+            .iter()
+            .map(|e| e.name.as_str())
+            .collect();
         assert_eq!(entries, vec![k.entry], "{}: entry points", k.file);
         let mut declared: Vec<(u32, String, Access)> = module
             .global_variables

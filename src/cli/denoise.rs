@@ -14,16 +14,16 @@ use tvdenoise::{Error, Result};
 pub struct MethodArgs {
     /// Fidelity weight α (eq. 8), for the mesh normalised to bounding-box diagonal 1.
     /// Default: estimated from the input (eq. 16).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub alpha: Option<f64>,
     /// ALM penalty r (eq. 11). Default: estimated from the input (see README "Parameters").
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub r: Option<f64>,
     /// Cap K on ALM iterations.
     #[arg(long = "max-iters", default_value_t = 70)]
     pub max_iters: usize,
     /// Stopping threshold ε on ‖N^k − N^{k−1}‖²_V (normalised mesh).
-    #[arg(long, default_value_t = 1e-5)]
+    #[arg(long, default_value_t = 1e-5, allow_negative_numbers = true)]
     pub eps: f64,
     /// Sun et al. vertex-update iterations.
     #[arg(long = "vertex-iters", default_value_t = 35)]

@@ -7,6 +7,7 @@ pub mod denoise;
 pub mod generate;
 pub mod metrics;
 pub mod noise;
+pub mod parity;
 pub mod render;
 pub mod tune;
 
@@ -29,6 +30,8 @@ enum Command {
     Metrics(metrics::Args),
     /// Render a mesh, or 2-3 side by side, to PNG (flat shading, on the GPU).
     Render(render::Args),
+    /// Compare the GPU backend with the CPU stage by stage on one input.
+    Parity(parity::Args),
     /// Search the best alpha and r for one input against its ground truth (the oracle).
     Tune(tune::Args),
 }
@@ -47,6 +50,7 @@ pub fn main() -> i32 {
         Command::Generate(a) => generate::run(a),
         Command::Noise(a) => noise::run(a),
         Command::Metrics(a) => metrics::run(a),
+        Command::Parity(a) => parity::run(a),
         Command::Render(a) => render::run(a),
         Command::Tune(a) => tune::run(a),
     };

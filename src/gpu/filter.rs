@@ -298,7 +298,11 @@ async fn pop_scope(scope: wgpu::ErrorScopeGuard) -> Option<wgpu::Error> {
 
 /// Pops an out-of-memory and a validation scope (pushed in that order) and turns what they
 /// caught into an [`Error::Gpu`] naming `what`.
-fn check_scopes(oom: wgpu::ErrorScopeGuard, validation: wgpu::ErrorScopeGuard, what: &str) -> Result<()> {
+fn check_scopes(
+    oom: wgpu::ErrorScopeGuard,
+    validation: wgpu::ErrorScopeGuard,
+    what: &str,
+) -> Result<()> {
     let v = pollster::block_on(pop_scope(validation));
     let o = pollster::block_on(pop_scope(oom));
     match (o, v) {
@@ -344,11 +348,12 @@ impl Maker<'_> {
     }
 
     fn init_bytes(&self, name: &str, bytes: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
-        self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(name),
-            contents: bytes,
-            usage,
-        })
+        self.device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(name),
+                contents: bytes,
+                usage,
+            })
     }
 
     /// A zeroed storage buffer of `size` bytes (at least 16).
@@ -481,7 +486,11 @@ impl<'a> GpuFilter<'a> {
             for f in 0..n_faces {
                 for &j in topo.jumps_of_face(f) {
                     let e = &topo.jump_edges[j as usize];
-                    let d = if e.faces[0] as usize == f { 1.0 } else { -e.sign };
+                    let d = if e.faces[0] as usize == f {
+                        1.0
+                    } else {
+                        -e.sign
+                    };
                     face_jump_coef.push((d * geom.jump_lengths[j as usize]) as f32);
                 }
             }
@@ -539,7 +548,10 @@ impl<'a> GpuFilter<'a> {
                 lambda: mk.zeroed("lambda", jump4)?,
                 p: mk.zeroed("p", jump4)?,
                 centroids: mk.zeroed("centroids", face4)?,
-                positions: [mk.init("positions 0", &positions)?, mk.init("positions 1", &positions)?],
+                positions: [
+                    mk.init("positions 0", &positions)?,
+                    mk.init("positions 1", &positions)?,
+                ],
             };
             let pipelines = KERNELS.iter().map(|k| build_pipeline(device, k)).collect();
             Ok((buffers, pipelines))
@@ -579,10 +591,32 @@ impl<'a> GpuFilter<'a> {
     fn build_stages(&mut self, face: Dims, jump: Dims, vertex: Dims) {
         let b = &self.buffers;
         let table: Vec<(Stage, Kernel, Vec<&wgpu::Buffer>)> = vec![
-            (Stage::Jumps, Kernel::Jumps, vec![&b.params, &b.normals, &b.jump_faces, &b.jump_sign_len, &b.jumps]),
-            (Stage::Weights, Kernel::Weights, vec![&b.params, &b.jumps, &b.weights]),
-            (Stage::Shrink, Kernel::Shrink, vec![&b.params, &b.jumps, &b.lambda, &b.weights, &b.p]),
-            (Stage::Multiplier, Kernel::Multiplier, vec![&b.params, &b.jumps, &b.p, &b.lambda]),
+            (
+                Stage::Jumps,
+                Kernel::Jumps,
+                vec![
+                    &b.params,
+                    &b.normals,
+                    &b.jump_faces,
+                    &b.jump_sign_len,
+                    &b.jumps,
+                ],
+            ),
+            (
+                Stage::Weights,
+                Kernel::Weights,
+                vec![&b.params, &b.jumps, &b.weights],
+            ),
+            (
+                Stage::Shrink,
+                Kernel::Shrink,
+                vec![&b.params, &b.jumps, &b.lambda, &b.weights, &b.p],
+            ),
+            (
+                Stage::Multiplier,
+                Kernel::Multiplier,
+                vec![&b.params, &b.jumps, &b.p, &b.lambda],
+            ),
             (
                 Stage::Rhs,
                 Kernel::Rhs,
@@ -598,19 +632,45 @@ impl<'a> GpuFilter<'a> {
                     &b.b,
                 ],
             ),
-            (Stage::Normalize, Kernel::Normalize, vec![&b.params, &b.normals]),
+            (
+                Stage::Normalize,
+                Kernel::Normalize,
+                vec![&b.params, &b.normals],
+            ),
             (
                 Stage::SpmvNormals,
                 Kernel::Spmv,
-                vec![&b.params, &b.row_offsets, &b.cols, &b.vals, &b.normals, &b.cg_q],
+                vec![
+                    &b.params,
+                    &b.row_offsets,
+                    &b.cols,
+                    &b.vals,
+                    &b.normals,
+                    &b.cg_q,
+                ],
             ),
             (
                 Stage::SpmvDirection,
                 Kernel::Spmv,
-                vec![&b.params, &b.row_offsets, &b.cols, &b.vals, &b.cg_p, &b.cg_q],
+                vec![
+                    &b.params,
+                    &b.row_offsets,
+                    &b.cols,
+                    &b.vals,
+                    &b.cg_p,
+                    &b.cg_q,
+                ],
             ),
-            (Stage::Jacobi, Kernel::Jacobi, vec![&b.params, &b.inv_diag, &b.cg_r, &b.cg_z]),
-            (Stage::CgResidual, Kernel::CgResidual, vec![&b.params, &b.b, &b.cg_q, &b.cg_r]),
+            (
+                Stage::Jacobi,
+                Kernel::Jacobi,
+                vec![&b.params, &b.inv_diag, &b.cg_r, &b.cg_z],
+            ),
+            (
+                Stage::CgResidual,
+                Kernel::CgResidual,
+                vec![&b.params, &b.b, &b.cg_q, &b.cg_r],
+            ),
             (
                 Stage::PartialBb,
                 Kernel::ReducePartial,
@@ -619,16 +679,44 @@ impl<'a> GpuFilter<'a> {
             (
                 Stage::PartialPq,
                 Kernel::ReducePartial,
-                vec![&b.params, &b.reduce_pq, &b.cg_p, &b.cg_q, &b.cg_p, &b.cg_q, &b.partials],
+                vec![
+                    &b.params,
+                    &b.reduce_pq,
+                    &b.cg_p,
+                    &b.cg_q,
+                    &b.cg_p,
+                    &b.cg_q,
+                    &b.partials,
+                ],
             ),
             (
                 Stage::PartialRzRr,
                 Kernel::ReducePartial,
-                vec![&b.params, &b.reduce_rzrr, &b.cg_r, &b.cg_z, &b.cg_r, &b.cg_r, &b.partials],
+                vec![
+                    &b.params,
+                    &b.reduce_rzrr,
+                    &b.cg_r,
+                    &b.cg_z,
+                    &b.cg_r,
+                    &b.cg_r,
+                    &b.partials,
+                ],
             ),
-            (Stage::FinalBb, Kernel::ReduceFinal, vec![&b.params, &b.reduce_bb, &b.partials, &b.steer]),
-            (Stage::FinalPq, Kernel::ReduceFinal, vec![&b.params, &b.reduce_pq, &b.partials, &b.steer]),
-            (Stage::FinalRzRr, Kernel::ReduceFinal, vec![&b.params, &b.reduce_rzrr, &b.partials, &b.steer]),
+            (
+                Stage::FinalBb,
+                Kernel::ReduceFinal,
+                vec![&b.params, &b.reduce_bb, &b.partials, &b.steer],
+            ),
+            (
+                Stage::FinalPq,
+                Kernel::ReduceFinal,
+                vec![&b.params, &b.reduce_pq, &b.partials, &b.steer],
+            ),
+            (
+                Stage::FinalRzRr,
+                Kernel::ReduceFinal,
+                vec![&b.params, &b.reduce_rzrr, &b.partials, &b.steer],
+            ),
             (
                 Stage::FinalChange,
                 Kernel::ReduceFinal,
@@ -642,11 +730,21 @@ impl<'a> GpuFilter<'a> {
                 vec![&b.params, &b.steer, &b.cg_p, &b.cg_q, &b.normals, &b.cg_r],
             ),
             (Stage::CgBeta, Kernel::CgBeta, vec![&b.params, &b.steer]),
-            (Stage::CgDirection, Kernel::CgDirection, vec![&b.params, &b.steer, &b.cg_z, &b.cg_p]),
+            (
+                Stage::CgDirection,
+                Kernel::CgDirection,
+                vec![&b.params, &b.steer, &b.cg_z, &b.cg_p],
+            ),
             (
                 Stage::ChangePartial,
                 Kernel::ChangePartial,
-                vec![&b.params, &b.areas, &b.normals, &b.normals_prev, &b.partials],
+                vec![
+                    &b.params,
+                    &b.areas,
+                    &b.normals,
+                    &b.normals_prev,
+                    &b.partials,
+                ],
             ),
             (
                 Stage::Centroids(0),
@@ -698,11 +796,14 @@ impl<'a> GpuFilter<'a> {
                     resource: buf.as_entire_binding(),
                 })
                 .collect();
-            let group = self.ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(k.name),
-                layout: &pipeline.get_bind_group_layout(0),
-                entries: &entries,
-            });
+            let group = self
+                .ctx
+                .device
+                .create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some(k.name),
+                    layout: &pipeline.get_bind_group_layout(0),
+                    entries: &entries,
+                });
             let dims = match k.grid {
                 Grid::Faces => face,
                 Grid::Jumps => jump,
@@ -760,7 +861,10 @@ impl<'a> GpuFilter<'a> {
 
     fn check_len(&self, got: usize, want: usize, what: &str) -> Result<()> {
         if got != want {
-            return Err(Error::param(what, format!("expected {want} entries, got {got}")));
+            return Err(Error::param(
+                what,
+                format!("expected {want} entries, got {got}"),
+            ));
         }
         Ok(())
     }
@@ -809,13 +913,18 @@ impl<'a> GpuFilter<'a> {
         }
         let v = vec4s(data);
         let buf = &self.buffers.positions[(which & 1) as usize];
-        self.ctx.queue.write_buffer(buf, 0, bytemuck::cast_slice(&v));
+        self.ctx
+            .queue
+            .write_buffer(buf, 0, bytemuck::cast_slice(&v));
         Ok(())
     }
 
     /// Reads a face field back (f32 widened to f64).
     pub fn read_face(&self, field: FaceField) -> Result<Vec<V3>> {
-        let bytes = self.execute(&[], Some((self.face_buffer(field), self.n_faces as u64 * 16)))?;
+        let bytes = self.execute(
+            &[],
+            Some((self.face_buffer(field), self.n_faces as u64 * 16)),
+        )?;
         Ok(bytes_to_v3(&bytes))
     }
 
@@ -824,7 +933,10 @@ impl<'a> GpuFilter<'a> {
         if self.n_jumps == 0 {
             return Ok(Vec::new());
         }
-        let bytes = self.execute(&[], Some((self.edge_buffer(field), self.n_jumps as u64 * 16)))?;
+        let bytes = self.execute(
+            &[],
+            Some((self.edge_buffer(field), self.n_jumps as u64 * 16)),
+        )?;
         Ok(bytes_to_v3(&bytes))
     }
 
@@ -865,8 +977,15 @@ impl<'a> GpuFilter<'a> {
     pub fn reset(&self) -> Result<()> {
         self.upload_face(FaceField::Normals, &self.normals_in)?;
         let b = &self.buffers;
-        self.execute(&[Op::Clear(&b.lambda), Op::Clear(&b.p), Op::Clear(&b.normals_prev)], None)
-            .map(|_| ())
+        self.execute(
+            &[
+                Op::Clear(&b.lambda),
+                Op::Clear(&b.p),
+                Op::Clear(&b.normals_prev),
+            ],
+            None,
+        )
+        .map(|_| ())
     }
 
     /// THE one place that submits work and maps, polls and reads buffers back: records
@@ -958,11 +1077,16 @@ impl<'a> GpuFilter<'a> {
     }
 
     fn execute_steer(&self, ops: &[Op]) -> Result<Steer> {
-        let bytes = self.execute(ops, Some((&self.buffers.steer, std::mem::size_of::<Steer>() as u64)))?;
+        let bytes = self.execute(
+            ops,
+            Some((&self.buffers.steer, std::mem::size_of::<Steer>() as u64)),
+        )?;
         if bytes.len() < std::mem::size_of::<Steer>() {
             return Err(Error::gpu("short read-back of the steering buffer"));
         }
-        Ok(bytemuck::pod_read_unaligned(&bytes[..std::mem::size_of::<Steer>()]))
+        Ok(bytemuck::pod_read_unaligned(
+            &bytes[..std::mem::size_of::<Steer>()],
+        ))
     }
 
     /// Start of a CG solve on b with the warm start in N: r = b − A N, z = M⁻¹ r, p = z,
@@ -1084,7 +1208,11 @@ impl<'a> GpuFilter<'a> {
     /// normalised again in f64 on the host, and the report.
     pub fn run(&self, mut progress: impl FnMut(usize)) -> Result<(Vec<V3>, FilterReport)> {
         let t0 = Instant::now();
-        let (d0, r0, s0) = (self.dispatches.get(), self.readbacks.get(), self.submits.get());
+        let (d0, r0, s0) = (
+            self.dispatches.get(),
+            self.readbacks.get(),
+            self.submits.get(),
+        );
         let mut report = FilterReport {
             setup_seconds: self.setup_seconds,
             ..Default::default()
@@ -1120,7 +1248,9 @@ impl<'a> GpuFilter<'a> {
             report.final_change = change;
             progress(k + 1);
             if !change.is_finite() {
-                return Err(Error::solver("the GPU normal filter diverged (non-finite normals)"));
+                return Err(Error::solver(
+                    "the GPU normal filter diverged (non-finite normals)",
+                ));
             }
             if change < self.params.eps {
                 report.converged = true;
@@ -1178,20 +1308,50 @@ impl<'a> GpuFilter<'a> {
 fn check_kernel_limits(limits: &wgpu::Limits) -> Result<()> {
     let storage = KERNELS
         .iter()
-        .map(|k| k.bindings.iter().filter(|b| b.access != Access::Uniform).count())
+        .map(|k| {
+            k.bindings
+                .iter()
+                .filter(|b| b.access != Access::Uniform)
+                .count()
+        })
         .max()
         .unwrap_or(0) as u32;
     let uniform = KERNELS
         .iter()
-        .map(|k| k.bindings.iter().filter(|b| b.access == Access::Uniform).count())
+        .map(|k| {
+            k.bindings
+                .iter()
+                .filter(|b| b.access == Access::Uniform)
+                .count()
+        })
         .max()
         .unwrap_or(0) as u32;
     let needs = [
-        ("max_storage_buffers_per_shader_stage", limits.max_storage_buffers_per_shader_stage, storage),
-        ("max_uniform_buffers_per_shader_stage", limits.max_uniform_buffers_per_shader_stage, uniform),
-        ("max_compute_invocations_per_workgroup", limits.max_compute_invocations_per_workgroup, 256),
-        ("max_compute_workgroup_size_x", limits.max_compute_workgroup_size_x, 256),
-        ("max_compute_workgroup_storage_size", limits.max_compute_workgroup_storage_size, 8192),
+        (
+            "max_storage_buffers_per_shader_stage",
+            limits.max_storage_buffers_per_shader_stage,
+            storage,
+        ),
+        (
+            "max_uniform_buffers_per_shader_stage",
+            limits.max_uniform_buffers_per_shader_stage,
+            uniform,
+        ),
+        (
+            "max_compute_invocations_per_workgroup",
+            limits.max_compute_invocations_per_workgroup,
+            256,
+        ),
+        (
+            "max_compute_workgroup_size_x",
+            limits.max_compute_workgroup_size_x,
+            256,
+        ),
+        (
+            "max_compute_workgroup_storage_size",
+            limits.max_compute_workgroup_storage_size,
+            8192,
+        ),
     ];
     for (name, have, need) in needs {
         if have < need {

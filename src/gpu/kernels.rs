@@ -113,35 +113,145 @@ macro_rules! kernel {
 
 /// Every compute kernel, indexed by `Kernel as usize`.
 pub const KERNELS: &[KernelSpec] = &[
-    kernel!(Jumps, "jumps", Jumps, [u("params"), r("normals"), r("jump_faces"), r("jump_sign_len"), rw("jumps")]),
-    kernel!(Weights, "weights", Jumps, [u("params"), r("jumps"), rw("weights")]),
-    kernel!(Shrink, "shrink", Jumps, [u("params"), r("jumps"), r("lambda"), r("weights"), rw("p")]),
-    kernel!(Multiplier, "multiplier", Jumps, [u("params"), r("jumps"), r("p"), rw("lambda")]),
-    kernel!(Rhs, "rhs", Faces, [
-        u("params"), r("normals_in"), r("areas"), r("face_jump_offsets"), r("face_jumps"),
-        r("face_jump_coef"), r("lambda"), r("p"), rw("b"),
-    ]),
+    kernel!(
+        Jumps,
+        "jumps",
+        Jumps,
+        [
+            u("params"),
+            r("normals"),
+            r("jump_faces"),
+            r("jump_sign_len"),
+            rw("jumps")
+        ]
+    ),
+    kernel!(
+        Weights,
+        "weights",
+        Jumps,
+        [u("params"), r("jumps"), rw("weights")]
+    ),
+    kernel!(
+        Shrink,
+        "shrink",
+        Jumps,
+        [u("params"), r("jumps"), r("lambda"), r("weights"), rw("p")]
+    ),
+    kernel!(
+        Multiplier,
+        "multiplier",
+        Jumps,
+        [u("params"), r("jumps"), r("p"), rw("lambda")]
+    ),
+    kernel!(
+        Rhs,
+        "rhs",
+        Faces,
+        [
+            u("params"),
+            r("normals_in"),
+            r("areas"),
+            r("face_jump_offsets"),
+            r("face_jumps"),
+            r("face_jump_coef"),
+            r("lambda"),
+            r("p"),
+            rw("b"),
+        ]
+    ),
     kernel!(Normalize, "normalize", Faces, [u("params"), rw("normals")]),
-    kernel!(Spmv, "spmv", Faces, [u("params"), r("row_offsets"), r("cols"), r("vals"), r("x"), rw("y")]),
-    kernel!(Jacobi, "jacobi", Faces, [u("params"), r("inv_diag"), r("r"), rw("z")]),
-    kernel!(CgResidual, "cg_residual", Faces, [u("params"), r("b"), r("q"), rw("r")]),
-    kernel!(ReducePartial, "reduce_partial", Faces, [
-        u("params"), u("reduce"), r("a"), r("b"), r("c"), r("d"), rw("partials"),
-    ]),
-    kernel!(ReduceFinal, "reduce_final", Single, [u("params"), u("reduce"), r("partials"), rw("steer")]),
+    kernel!(
+        Spmv,
+        "spmv",
+        Faces,
+        [
+            u("params"),
+            r("row_offsets"),
+            r("cols"),
+            r("vals"),
+            r("x"),
+            rw("y")
+        ]
+    ),
+    kernel!(
+        Jacobi,
+        "jacobi",
+        Faces,
+        [u("params"), r("inv_diag"), r("r"), rw("z")]
+    ),
+    kernel!(
+        CgResidual,
+        "cg_residual",
+        Faces,
+        [u("params"), r("b"), r("q"), rw("r")]
+    ),
+    kernel!(
+        ReducePartial,
+        "reduce_partial",
+        Faces,
+        [
+            u("params"),
+            u("reduce"),
+            r("a"),
+            r("b"),
+            r("c"),
+            r("d"),
+            rw("partials"),
+        ]
+    ),
+    kernel!(
+        ReduceFinal,
+        "reduce_final",
+        Single,
+        [u("params"), u("reduce"), r("partials"), rw("steer")]
+    ),
     kernel!(CgStart, "cg_start", Single, [u("params"), rw("steer")]),
     kernel!(CgStep, "cg_step", Single, [u("params"), rw("steer")]),
-    kernel!(CgUpdate, "cg_update", Faces, [u("params"), r("steer"), r("p"), r("q"), rw("x"), rw("r")]),
+    kernel!(
+        CgUpdate,
+        "cg_update",
+        Faces,
+        [u("params"), r("steer"), r("p"), r("q"), rw("x"), rw("r")]
+    ),
     kernel!(CgBeta, "cg_beta", Single, [u("params"), rw("steer")]),
-    kernel!(CgDirection, "cg_direction", Faces, [u("params"), r("steer"), r("z"), rw("p")]),
-    kernel!(ChangePartial, "change_partial", Faces, [
-        u("params"), r("areas"), r("normals"), r("normals_prev"), rw("partials"),
-    ]),
-    kernel!(Centroids, "centroids", Faces, [u("params"), r("faces"), r("positions"), rw("centroids")]),
-    kernel!(VertexUpdate, "vertex_update", Vertices, [
-        u("params"), r("vertex_face_offsets"), r("vertex_faces"), r("normals"), r("centroids"),
-        r("positions"), rw("positions_out"),
-    ]),
+    kernel!(
+        CgDirection,
+        "cg_direction",
+        Faces,
+        [u("params"), r("steer"), r("z"), rw("p")]
+    ),
+    kernel!(
+        ChangePartial,
+        "change_partial",
+        Faces,
+        [
+            u("params"),
+            r("areas"),
+            r("normals"),
+            r("normals_prev"),
+            rw("partials"),
+        ]
+    ),
+    kernel!(
+        Centroids,
+        "centroids",
+        Faces,
+        [u("params"), r("faces"), r("positions"), rw("centroids")]
+    ),
+    kernel!(
+        VertexUpdate,
+        "vertex_update",
+        Vertices,
+        [
+            u("params"),
+            r("vertex_face_offsets"),
+            r("vertex_faces"),
+            r("normals"),
+            r("centroids"),
+            r("positions"),
+            rw("positions_out"),
+        ]
+    ),
 ];
 
 /// The table row of `k`.

@@ -26,8 +26,8 @@ use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 pub use self::atomic::{cleanup_temp_files, install_interrupt_cleanup};
-pub use crate::mesh::attributes::CornerTexcoords;
 use crate::error::{Error, Result};
+pub use crate::mesh::attributes::CornerTexcoords;
 use crate::mesh::{Attributes, Mesh};
 use text::Sniffed;
 
@@ -277,8 +277,7 @@ pub fn check_output(input: Option<&Path>, output: &Path, force: bool) -> Result<
     if let Some(input) = input {
         if same_file(input, output) {
             return Err(refuse(
-                "is the input file; refusing to overwrite the input (choose another output)"
-                    .into(),
+                "is the input file; refusing to overwrite the input (choose another output)".into(),
             ));
         }
     }

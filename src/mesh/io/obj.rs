@@ -16,7 +16,9 @@
 use std::io::{BufRead, Write};
 use std::path::Path;
 
-use super::text::{parse_coord, parse_f32, parse_f64, parse_i64, show, strip_comment, tokens, LineReader};
+use super::text::{
+    parse_coord, parse_f32, parse_f64, parse_i64, show, strip_comment, tokens, LineReader,
+};
 use super::{fmt_f32, fmt_f64, scale_colors_255, MeshBuilder};
 use crate::error::{Error, Result};
 use crate::mesh::attributes::CornerTexcoords;
@@ -64,7 +66,9 @@ fn resolve(tok: &[u8], count: usize, what: &str) -> std::result::Result<u64, Str
     if i > 0 {
         Ok(i as u64 - 1)
     } else if i == 0 {
-        Err(format!("{what} index 0 is invalid (OBJ indices start at 1)"))
+        Err(format!(
+            "{what} index 0 is invalid (OBJ indices start at 1)"
+        ))
     } else {
         let back = i.unsigned_abs();
         if back > count as u64 {
@@ -298,12 +302,7 @@ fn per_vertex_texcoords(
     // One `vt` per vertex, corner k of vertex v using vt v: what per-vertex texture
     // coordinates look like in OBJ (and what our writer produces). Keep the table whole, also
     // for vertices no face references.
-    if uvs.len() == n_vertices
-        && faces
-            .iter()
-            .zip(corners)
-            .all(|(f, c)| f == c)
-    {
+    if uvs.len() == n_vertices && faces.iter().zip(corners).all(|(f, c)| f == c) {
         return Some(uvs.to_vec());
     }
     let mut out: Vec<Option<[f32; 2]>> = vec![None; n_vertices];

@@ -91,8 +91,7 @@ pub(super) fn read<R: BufRead>(reader: R, path: &Path, byte_len: u64) -> Result<
     if pending.first().map(Vec::as_slice) == Some(b"BINARY") {
         return Err(perr(
             first_line,
-            "binary OFF ('OFF BINARY') is not supported; convert it to text OFF or to PLY"
-                .into(),
+            "binary OFF ('OFF BINARY') is not supported; convert it to text OFF or to PLY".into(),
         ));
     }
     let mut header_line = first_line;

@@ -470,10 +470,7 @@ fn read_header<R: BufRead>(
             }
             Some(b"element") => {
                 let (Some(name), Some(count), None) = (t.get(1), t.get(2), t.get(3)) else {
-                    return Err(perr(
-                        n,
-                        "expected 'element NAME COUNT'".into(),
-                    ));
+                    return Err(perr(n, "expected 'element NAME COUNT'".into()));
                 };
                 let count = parse_count(count, "element count").map_err(|m| perr(n, m))?;
                 elements.push(Element {
@@ -521,11 +518,7 @@ fn read_header<R: BufRead>(
         }
     }
     let Some(encoding) = encoding else {
-        return Err(Error::parse(
-            path,
-            None,
-            "the header has no 'format' line",
-        ));
+        return Err(Error::parse(path, None, "the header has no 'format' line"));
     };
     Ok((encoding, elements))
 }
@@ -774,10 +767,11 @@ fn read_body<S: Source>(
                                 .ok()
                                 .filter(|&v| v.checked_add(k as u32).is_some_and(|e| e < u32::MAX))
                                 .ok_or_else(|| {
-                                    src.err("too many texture coordinates for 32-bit indices".into())
+                                    src.err(
+                                        "too many texture coordinates for 32-bit indices".into(),
+                                    )
                                 })?;
-                            ct.uvs
-                                .extend(poly_uv.chunks_exact(2).map(|c| [c[0], c[1]]));
+                            ct.uvs.extend(poly_uv.chunks_exact(2).map(|c| [c[0], c[1]]));
                             for j in 1..k as u32 - 1 {
                                 ct.corners.push([base, base + j, base + j + 1]);
                             }
@@ -876,9 +870,7 @@ fn read_indices<S: Source>(
     for _ in 0..n {
         let v = match src.value(item)? {
             Val::Int(v) => v,
-            Val::Float(f) => {
-                return Err(src.err(format!("vertex index {f} is not an integer")))
-            }
+            Val::Float(f) => return Err(src.err(format!("vertex index {f} is not an integer"))),
         };
         if strip && v == -1 {
             out.push(u32::MAX);
@@ -1003,7 +995,11 @@ pub(super) fn write_binary_le(w: &mut dyn Write, mesh: &Mesh) -> std::io::Result
         }
         w.write_all(&rec)?;
     }
-    let ct = mesh.attributes.corner_texcoords.as_ref().filter(|_| l.corner_uv);
+    let ct = mesh
+        .attributes
+        .corner_texcoords
+        .as_ref()
+        .filter(|_| l.corner_uv);
     for (fi, f) in mesh.faces.iter().enumerate() {
         rec.clear();
         rec.push(3);
@@ -1042,7 +1038,11 @@ pub(super) fn write_ascii(w: &mut dyn Write, mesh: &Mesh) -> std::io::Result<()>
         }
         writeln!(w)?;
     }
-    let ct = mesh.attributes.corner_texcoords.as_ref().filter(|_| l.corner_uv);
+    let ct = mesh
+        .attributes
+        .corner_texcoords
+        .as_ref()
+        .filter(|_| l.corner_uv);
     for (fi, f) in mesh.faces.iter().enumerate() {
         write!(w, "3 {} {} {}", f[0], f[1], f[2])?;
         if let Some(ct) = ct {
