@@ -4,6 +4,7 @@
 //! cargo run --release --example read_peak -- --grid 2000 /tmp/grid.obj   # write a test OBJ
 //! cargo run --release --example read_peak -- /tmp/grid.obj               # our reader
 //! cargo run --release --example read_peak -- /tmp/grid.obj --tobj        # tobj, to compare
+//! cargo run --release --example read_peak -- /tmp/grid.obj --write /tmp/grid.ply  # convert
 //! ```
 //!
 //! The peak is the process's high-water resident set (`VmHWM` in `/proc/self/status`,
@@ -65,7 +66,7 @@ fn main() {
         return;
     }
     let Some(file) = args.first() else {
-        eprintln!("usage: read_peak FILE [--tobj] | read_peak --grid N OUT.obj");
+        eprintln!("usage: read_peak FILE [--tobj | --write OUT] | read_peak --grid N OUT.obj");
         std::process::exit(2);
     };
     let use_tobj = args.iter().any(|a| a == "--tobj");
@@ -92,11 +93,29 @@ fn main() {
         }
     } else {
         match tvdenoise::mesh::io::read_mesh(path) {
-            Ok(m) => (
-                m.positions.len(),
-                m.faces.len(),
-                (m.positions.len() * 24 + m.faces.len() * 12) as f64 / MIB,
-            ),
+            Ok(m) => {
+                if let Some(out) = args
+                    .iter()
+                    .position(|a| a == "--write")
+                    .and_then(|i| args.get(i + 1))
+                {
+                    let t = Instant::now();
+                    let opts = tvdenoise::mesh::io::WriteOptions {
+                        force: true,
+                        ply_ascii: false,
+                    };
+                    if let Err(e) = tvdenoise::mesh::io::write_mesh(Path::new(out), &m, &opts) {
+                        eprintln!("{e}");
+                        std::process::exit(1);
+                    }
+                    println!("wrote {out} in {:.1} s", t.elapsed().as_secs_f64());
+                }
+                (
+                    m.positions.len(),
+                    m.faces.len(),
+                    (m.positions.len() * 24 + m.faces.len() * 12) as f64 / MIB,
+                )
+            }
             Err(e) => {
                 eprintln!("{e}");
                 std::process::exit(1);

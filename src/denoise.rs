@@ -150,7 +150,13 @@ impl Problem {
         let normals_in = geometry.normals.clone();
         topology.orient_nonmanifold(&normals_in);
         let tv = total_variation(&topology, &geometry, &normals_in);
-        let estimate = estimate(topology.edges.len(), tv);
+        let mut magnitudes: Vec<f64> = crate::operators::jump(&topology, &normals_in)
+            .iter()
+            .map(|j| crate::operators::norm(*j))
+            .collect();
+        let total_length: f64 = geometry.jump_lengths.iter().sum();
+        let estimate = estimate(topology.edges.len(), tv, total_length, &mut magnitudes);
+        drop(magnitudes);
         Ok(Problem {
             topology,
             faces: mesh.faces.clone(),
@@ -183,6 +189,10 @@ pub struct DenoiseReport {
     pub n_components: usize,
     /// `x = E / tvEnergy` of the input.
     pub x: f64,
+    /// Median jump of the input normals and the share of jumps above 3× the median.
+    pub mean_jump: f64,
+    pub median_jump: f64,
+    pub tail_fraction: f64,
     pub alpha: f64,
     pub r: f64,
     /// Whether α / r came from the estimate (true) or the user (false).
@@ -269,6 +279,9 @@ pub fn run(
         n_unreferenced_vertices: topo.n_unreferenced_vertices(),
         n_components: topo.n_components,
         x: problem.estimate.x,
+        mean_jump: problem.estimate.mean_jump,
+        median_jump: problem.estimate.median_jump,
+        tail_fraction: problem.estimate.tail_fraction,
         alpha,
         r,
         alpha_estimated: opts.alpha.is_none(),

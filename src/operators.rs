@@ -29,7 +29,7 @@ pub(crate) fn cross(a: V3, b: V3) -> V3 {
     ]
 }
 #[inline]
-pub(crate) fn norm(a: V3) -> f64 {
+pub fn norm(a: V3) -> f64 {
     dot(a, a).sqrt()
 }
 

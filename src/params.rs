@@ -72,8 +72,27 @@ pub struct Estimate {
     pub tv_energy: f64,
     /// Number of unique edges `E`.
     pub n_edges: usize,
+    /// Length-weighted mean jump `tvEnergy / Σ_e l_e`.
+    pub mean_jump: f64,
+    /// Median of the jump magnitudes `‖[N_in]_e‖` (a robust noise level).
+    pub median_jump: f64,
+    /// Share of jump edges whose jump exceeds three times the median (sharp features and
+    /// impulses: the tail that Gaussian noise alone hardly produces).
+    pub tail_fraction: f64,
     pub alpha: f64,
     pub r: f64,
+}
+
+/// Median and tail share of the jump magnitudes (see [`Estimate`]).
+pub fn jump_statistics(magnitudes: &mut [f64]) -> (f64, f64) {
+    if magnitudes.is_empty() {
+        return (0.0, 0.0);
+    }
+    let mid = magnitudes.len() / 2;
+    let (_, m, _) = magnitudes.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    let median = *m;
+    let tail = magnitudes.iter().filter(|&&v| v > 3.0 * median).count();
+    (median, tail as f64 / magnitudes.len() as f64)
 }
 
 /// Smallest α and r the rule returns, so that extreme inputs still get a well-posed system.
@@ -87,7 +106,13 @@ pub fn default_parameters(x: f64) -> (f64, f64) {
 }
 
 /// Estimates α and r from the TV energy of the noisy normals.
-pub fn estimate(n_edges: usize, tv_energy: f64) -> Estimate {
+pub fn estimate(
+    n_edges: usize,
+    tv_energy: f64,
+    total_length: f64,
+    jump_magnitudes: &mut [f64],
+) -> Estimate {
+    let (median_jump, tail_fraction) = jump_statistics(jump_magnitudes);
     let x = if tv_energy > 0.0 {
         n_edges as f64 / tv_energy
     } else {
@@ -98,6 +123,9 @@ pub fn estimate(n_edges: usize, tv_energy: f64) -> Estimate {
         x,
         tv_energy,
         n_edges,
+        mean_jump: if total_length > 0.0 { tv_energy / total_length } else { 0.0 },
+        median_jump,
+        tail_fraction,
         alpha,
         r,
     }

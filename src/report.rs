@@ -61,7 +61,9 @@ pub fn read_manifest(data_dir: &Path) -> Result<Vec<ManifestEntry>> {
         Error::parse(
             &path,
             Some(format!("line {}", e.line())),
-            format!("not a manifest (a JSON list of {{id, mesh, clean, noisy, mode, sigma, ...}}): {e}"),
+            format!(
+                "not a manifest (a JSON list of {{id, mesh, clean, noisy, mode, sigma, ...}}): {e}"
+            ),
         )
     })?;
     if entries.is_empty() {
@@ -70,7 +72,11 @@ pub fn read_manifest(data_dir: &Path) -> Result<Vec<ManifestEntry>> {
     let mut seen = std::collections::HashSet::new();
     for e in &entries {
         if !seen.insert(e.id.as_str()) {
-            return Err(Error::parse(&path, None, format!("duplicate id '{}'", e.id)));
+            return Err(Error::parse(
+                &path,
+                None,
+                format!("duplicate id '{}'", e.id),
+            ));
         }
         for (what, rel) in [("clean", &e.clean), ("noisy", &e.noisy)] {
             let p = data_dir.join(rel);
@@ -78,7 +84,11 @@ pub fn read_manifest(data_dir: &Path) -> Result<Vec<ManifestEntry>> {
                 return Err(Error::parse(
                     &path,
                     None,
-                    format!("entry '{}': {what} mesh {} does not exist", e.id, p.display()),
+                    format!(
+                        "entry '{}': {what} mesh {} does not exist",
+                        e.id,
+                        p.display()
+                    ),
                 ));
             }
         }
@@ -130,21 +140,63 @@ pub const PEER_TABLE: &[PeerReference] = &[
     peer("bunny_iso_s0.1", 4.688, 4.515, "Open3D Taubin", 12.24),
     peer("bunny_iso_s0.2", 9.215, 5.851, "Open3D Laplacian", 26.10),
     peer("bunny_iso_s0.3", 22.572, 6.695, "PyMeshLab Taubin", 41.01),
-    peer("bunny_impulsive_p0.1_s0.5", 5.762, 4.899, "Open3D Taubin", 7.12),
-    peer("fandisk_normal_s0.1", 2.422, 1.344, "L0 minimisation", 10.85),
-    peer("fandisk_normal_s0.2", 2.002, 1.762, "L0 minimisation", 20.33),
-    peer("fandisk_normal_s0.3", 3.067, 2.219, "L0 minimisation", 28.50),
+    peer(
+        "bunny_impulsive_p0.1_s0.5",
+        5.762,
+        4.899,
+        "Open3D Taubin",
+        7.12,
+    ),
+    peer(
+        "fandisk_normal_s0.1",
+        2.422,
+        1.344,
+        "L0 minimisation",
+        10.85,
+    ),
+    peer(
+        "fandisk_normal_s0.2",
+        2.002,
+        1.762,
+        "L0 minimisation",
+        20.33,
+    ),
+    peer(
+        "fandisk_normal_s0.3",
+        3.067,
+        2.219,
+        "L0 minimisation",
+        28.50,
+    ),
     peer("fandisk_iso_s0.1", 1.710, 1.394, "L0 minimisation", 11.72),
     peer("fandisk_iso_s0.2", 4.742, 2.998, "L0 minimisation", 25.07),
     peer("fandisk_iso_s0.3", 16.857, 8.022, "L0 minimisation", 39.06),
-    peer("fandisk_impulsive_p0.1_s0.5", 4.163, 1.804, "bilateral normal filtering", 6.48),
+    peer(
+        "fandisk_impulsive_p0.1_s0.5",
+        4.163,
+        1.804,
+        "bilateral normal filtering",
+        6.48,
+    ),
     peer("igea_normal_s0.1", 3.087, 3.051, "Open3D Taubin", 11.66),
     peer("igea_normal_s0.2", 4.040, 3.989, "Open3D Taubin", 21.62),
-    peer("igea_normal_s0.3", 4.425, 4.378, "guided normal filtering", 29.82),
+    peer(
+        "igea_normal_s0.3",
+        4.425,
+        4.378,
+        "guided normal filtering",
+        29.82,
+    ),
     peer("igea_iso_s0.1", 3.265, 3.138, "trimesh Humphrey", 12.31),
     peer("igea_iso_s0.2", 6.488, 4.045, "PyMeshLab Taubin", 26.27),
     peer("igea_iso_s0.3", 16.549, 4.524, "Open3D Laplacian", 41.07),
-    peer("igea_impulsive_p0.1_s0.5", 5.456, 3.415, "Open3D Taubin", 7.22),
+    peer(
+        "igea_impulsive_p0.1_s0.5",
+        5.456,
+        3.415,
+        "Open3D Taubin",
+        7.22,
+    ),
 ];
 
 /// The peer reference for an input id, if the notes list it.
@@ -317,14 +369,22 @@ fn decade_label(v: f64) -> String {
 /// labelled axes, one polyline with dots per series, a legend, optional goal markers and a
 /// dashed slope-1 guide ("∝ x") through the first point of the first series, which makes
 /// linear growth easy to judge by eye. No plotting crate is needed.
-pub fn loglog_svg(title: &str, x_label: &str, y_label: &str, series: &[Series], markers: &[Marker]) -> String {
+pub fn loglog_svg(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    markers: &[Marker],
+) -> String {
     const W: f64 = 760.0;
     const H: f64 = 500.0;
     const L: f64 = 80.0; // left margin (y labels)
     const R: f64 = 190.0; // right margin (legend)
     const T: f64 = 40.0;
     const B: f64 = 60.0;
-    const COLORS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"];
+    const COLORS: [&str; 6] = [
+        "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b",
+    ];
     let pos = |p: &(f64, f64)| p.0 > 0.0 && p.1 > 0.0 && p.0.is_finite() && p.1.is_finite();
     let all: Vec<(f64, f64)> = series
         .iter()
@@ -429,7 +489,10 @@ pub fn loglog_svg(title: &str, x_label: &str, y_label: &str, series: &[Series], 
         xml_escape(y_label)
     );
     // Slope-1 guide through the first point of the first series, clipped to the plot.
-    if let Some(&(gx, gy)) = series.first().and_then(|s| s.points.iter().find(|p| pos(p))) {
+    if let Some(&(gx, gy)) = series
+        .first()
+        .and_then(|s| s.points.iter().find(|p| pos(p)))
+    {
         let (lo, hi) = (10f64.powf(x0), 10f64.powf(x1));
         let (ylo, yhi) = (10f64.powf(y0), 10f64.powf(y1));
         // y = gy * x / gx, clipped to [ylo, yhi].
@@ -449,7 +512,10 @@ pub fn loglog_svg(title: &str, x_label: &str, y_label: &str, series: &[Series], 
     for (i, ser) in series.iter().enumerate() {
         let c = COLORS[i % COLORS.len()];
         let pts: Vec<(f64, f64)> = ser.points.iter().copied().filter(pos).collect();
-        let path: Vec<String> = pts.iter().map(|&(x, y)| format!("{:.1},{:.1}", px(x), py(y))).collect();
+        let path: Vec<String> = pts
+            .iter()
+            .map(|&(x, y)| format!("{:.1},{:.1}", px(x), py(y)))
+            .collect();
         if pts.len() > 1 {
             let _ = writeln!(
                 s,
@@ -559,10 +625,22 @@ pub fn scaling_svg(report: &ScalingReport) -> String {
 pub fn markdown_table(header: &[&str], rows: &[Vec<String>]) -> String {
     let esc = |c: &str| c.replace('|', "\\|");
     let mut s = String::new();
-    let _ = writeln!(s, "| {} |", header.iter().map(|h| esc(h)).collect::<Vec<_>>().join(" | "));
+    let _ = writeln!(
+        s,
+        "| {} |",
+        header
+            .iter()
+            .map(|h| esc(h))
+            .collect::<Vec<_>>()
+            .join(" | ")
+    );
     let _ = writeln!(s, "|{}", "---|".repeat(header.len()));
     for r in rows {
-        let _ = writeln!(s, "| {} |", r.iter().map(|c| esc(c)).collect::<Vec<_>>().join(" | "));
+        let _ = writeln!(
+            s,
+            "| {} |",
+            r.iter().map(|c| esc(c)).collect::<Vec<_>>().join(" | ")
+        );
     }
     s
 }

@@ -323,3 +323,56 @@ fn arb_file_with_mesh() -> impl Strategy<Value = (Mesh, Vec<u8>, Format, &'stati
 }
 
 // ---- regressions found by the fuzzer (each once panicked or misbehaved) ----
+
+/// Found in review while fuzzing: an element without properties and a count near 2^64 made
+/// the PLY reader loop over nothing for ages (a hang, which proptest cannot see).
+#[test]
+fn regression_ply_element_without_properties_and_huge_count() {
+    let header = "ply\nformat FMT 1.0\nelement junk 18446744073709551615\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+    let t = Instant::now();
+    let ascii = header.replace("FMT", "ascii") + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    let m = read_mesh_from(
+        ascii.as_bytes(),
+        Format::Ply,
+        Path::new("junk.ply"),
+        ascii.len() as u64,
+    )
+    .unwrap();
+    assert_eq!(m.faces, vec![[0, 1, 2]]);
+    let mut bin = header.replace("FMT", "binary_little_endian").into_bytes();
+    for c in [0f32, 0., 0., 1., 0., 0., 0., 1., 0.] {
+        bin.extend_from_slice(&c.to_le_bytes());
+    }
+    bin.push(3);
+    for i in [0i32, 1, 2] {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    let m = read_mesh_from(
+        &bin[..],
+        Format::Ply,
+        Path::new("junk.ply"),
+        bin.len() as u64,
+    )
+    .unwrap();
+    assert_eq!(m.faces, vec![[0, 1, 2]]);
+    assert!(t.elapsed().as_secs() < 5);
+}
+
+/// Lying counts on an unbounded stream (`byte_len` unknown): reservations stay capped, so
+/// this returns an error quickly instead of reserving ~100 GB.
+#[test]
+fn regression_lying_counts_on_an_unbounded_stream() {
+    let s = "ply\nformat binary_little_endian 1.0\nelement vertex 4294967295\nproperty double x\nproperty double y\nproperty double z\nelement face 4294967295\nproperty list uchar int vertex_indices\nend_header\n\0\0\0";
+    let e =
+        read_mesh_from(s.as_bytes(), Format::Ply, Path::new("stream.ply"), u64::MAX).unwrap_err();
+    assert!(e.to_string().contains("binary payload too short"), "{e}");
+    let off = "OFF\n4294967295 4294967295 0\n0 0 0\n";
+    let e = read_mesh_from(
+        off.as_bytes(),
+        Format::Off,
+        Path::new("stream.off"),
+        u64::MAX,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("file ends after 1 of"), "{e}");
+}

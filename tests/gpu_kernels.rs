@@ -508,3 +508,54 @@ fn oversized_mesh_is_refused() {
     let gpu = GpuFilter::new(&ctx, &problem, &params_for(&problem)).unwrap();
     gpu.run_stages(&[Stage::Jumps]).unwrap();
 }
+
+/// Meshes with no or few jump edges (one triangle; the two-triangle square of the docs; two
+/// disconnected triangles) run on the GPU and agree with the CPU.
+#[test]
+fn tiny_meshes_run() {
+    let Some(ctx) = context_for_tests("tiny_meshes_run") else {
+        return;
+    };
+    let meshes = [
+        Mesh::new(
+            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            vec![[0, 1, 2]],
+        ),
+        Mesh::new(
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.01],
+                [0.0, 1.0, 0.0],
+            ],
+            vec![[0, 1, 2], [0, 2, 3]],
+        ),
+        Mesh::new(
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [3.0, 0.0, 0.0],
+                [4.0, 0.0, 0.1],
+                [3.0, 1.0, 0.0],
+            ],
+            vec![[0, 1, 2], [3, 4, 5]],
+        ),
+    ];
+    for (i, mesh) in meshes.iter().enumerate() {
+        let problem = Problem::new(mesh, "tiny").unwrap();
+        let opts = tvdenoise::DenoiseOptions::default();
+        let cpu = tvdenoise::denoise::run(&problem, &opts, None, &mut |_| {}).unwrap();
+        let gpu_opts = tvdenoise::DenoiseOptions {
+            backend: tvdenoise::Backend::Gpu,
+            ..opts
+        };
+        let gpu = tvdenoise::denoise::run(&problem, &gpu_opts, Some(&ctx), &mut |_| {}).unwrap();
+        let (dn, dp) = (
+            max_abs(&cpu.normals, &gpu.normals),
+            max_abs(&cpu.positions, &gpu.positions),
+        );
+        eprintln!("tiny mesh {i}: normals {dn:.2e}, positions {dp:.2e}");
+        assert!(dn < 1e-5 && dp < 1e-5);
+    }
+}

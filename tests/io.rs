@@ -529,3 +529,29 @@ fn shared_test_meshes_read_with_documented_counts() {
     let back = round_trip(&fandisk, "fandisk.ply", false);
     assert_same_geometry(&fandisk, &back);
 }
+
+/// A named pipe has no length: the reader must not rely on one (no early size check can
+/// refuse it, and reservations stay capped).
+#[cfg(unix)]
+#[test]
+fn reads_from_a_pipe() {
+    let dir = temp_dir("fifo");
+    let fifo = dir.join("pipe.ply");
+    let ok = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success());
+    if !ok {
+        eprintln!("SKIPPED reads_from_a_pipe: mkfifo failed");
+        return;
+    }
+    let m = awkward_mesh();
+    let mut bytes = Vec::new();
+    write_mesh_to(&mut bytes, &m, Format::Ply, false).unwrap();
+    let writer_path = fifo.clone();
+    let writer = std::thread::spawn(move || std::fs::write(writer_path, bytes).unwrap());
+    let back = read_mesh(&fifo).unwrap();
+    writer.join().unwrap();
+    assert_same_geometry(&m, &back);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

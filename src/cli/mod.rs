@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 pub mod denoise;
+pub mod eval;
 pub mod generate;
 pub mod metrics;
 pub mod noise;
@@ -34,6 +35,8 @@ enum Command {
     Parity(parity::Args),
     /// Search the best alpha and r for one input against its ground truth (the oracle).
     Tune(tune::Args),
+    /// Denoise every input of a data folder (clean/, noisy/manifest.json) and write a report.
+    Eval(eval::Args),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -53,6 +56,7 @@ pub fn main() -> i32 {
         Command::Parity(a) => parity::run(a),
         Command::Render(a) => render::run(a),
         Command::Tune(a) => tune::run(a),
+        Command::Eval(a) => eval::run(a),
     };
     match result {
         Ok(()) => 0,

@@ -429,7 +429,7 @@ impl<'a> GpuFilter<'a> {
         let face_groups = face_dims.x * face_dims.y;
 
         let (limit, limit_name) = {
-            let binding = limits.max_storage_buffer_binding_size as u64;
+            let binding = limits.max_storage_buffer_binding_size;
             let mut l = binding.min(limits.max_buffer_size);
             let mut name = if binding <= limits.max_buffer_size {
                 "max_storage_buffer_binding_size".to_string()

@@ -45,7 +45,7 @@ pub fn run_problem(
     progress: &mut dyn FnMut(usize),
 ) -> Result<GpuRun> {
     let filter = GpuFilter::new(ctx, problem, params)?;
-    let (normals, report) = filter.run(|k| progress(k))?;
+    let (normals, report) = filter.run(&mut *progress)?;
     let t = Instant::now();
     let positions = filter.update_vertices(None, vertex_iterations)?;
     let vertex_seconds = t.elapsed().as_secs_f64();

@@ -109,18 +109,21 @@ pub fn read_mesh(path: &Path) -> Result<Mesh> {
             std::io::Error::other("is a directory, not a mesh file"),
         ));
     }
+    // A pipe or device has no useful length: no size bound then (reservations are still
+    // capped, see capped_reserve).
+    let byte_len = if meta.is_file() { meta.len() } else { u64::MAX };
     read_mesh_from(
         BufReader::with_capacity(1 << 20, file),
         format,
         path,
-        meta.len(),
+        byte_len,
     )
 }
 
 /// Reads a mesh in `format` from `reader`. `name` is used in error messages only;
-/// `byte_len` is the size of the data (or an upper bound) and caps every allocation that a
-/// header count would otherwise drive, so a header claiming billions of elements cannot
-/// make the reader reserve more than the data could hold.
+/// `byte_len` is the size of the data (or an upper bound; `u64::MAX` when unknown) and caps
+/// every allocation that a header count would otherwise drive, so a header claiming
+/// billions of elements cannot make the reader reserve more than the data could hold.
 pub fn read_mesh_from<R: BufRead>(
     mut reader: R,
     format: Format,
@@ -437,10 +440,12 @@ impl MeshBuilder {
 }
 
 /// How many elements to reserve for `declared` items of at least `min_bytes` each when the
-/// data are `byte_len` bytes: never more than the data could hold.
+/// data are `byte_len` bytes: never more than the data could hold, and never more than
+/// 2^24 up front (vectors grow past that as real data arrive), so that even an unbounded
+/// stream with a lying header cannot make the reader reserve gigabytes.
 fn capped_reserve(declared: u64, min_bytes: u64, byte_len: u64) -> usize {
     let fit = byte_len / min_bytes.max(1);
-    usize::try_from(declared.min(fit)).unwrap_or(usize::MAX)
+    usize::try_from(declared.min(fit).min(1 << 24)).unwrap_or(0)
 }
 
 /// Colours in files are 0..=1 floats or 0..=255 integers with no marker saying which; if any

@@ -691,6 +691,11 @@ fn read_body<S: Source>(
             }
             _ => {}
         }
+        if e.props.is_empty() {
+            // Nothing to read, however large the count: skipping the loop keeps a header
+            // such as "element junk 18446744073709551615" from spinning for ages.
+            continue;
+        }
         for i in 0..e.count {
             src.begin(e, i)?;
             match role {

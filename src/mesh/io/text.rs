@@ -196,8 +196,14 @@ pub(crate) fn parse_i64(tok: &[u8]) -> std::result::Result<i64, String> {
 
 /// Parses a count (a non-negative integer) from a header.
 pub(crate) fn parse_count(tok: &[u8], what: &str) -> std::result::Result<u64, String> {
-    let v = parse_i64(tok).map_err(|e| format!("{what}: {e}"))?;
-    u64::try_from(v).map_err(|_| format!("{what} is negative ({v})"))
+    let s = std::str::from_utf8(tok).unwrap_or_default();
+    if let Ok(v) = s.strip_prefix('+').unwrap_or(s).parse::<u64>() {
+        return Ok(v);
+    }
+    match parse_i64(tok) {
+        Ok(v) => Err(format!("{what} is negative ({v})")),
+        Err(e) => Err(format!("{what}: {e}")),
+    }
 }
 
 /// What the first bytes of a file look like, for telling a user that a file's content does
