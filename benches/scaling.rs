@@ -1,7 +1,8 @@
 //! Scaling benchmark: time per stage and peak memory against the face count.
 //!
 //! `cargo bench --bench scaling [-- --sizes 10000,100000,1000000[,4000000]] [--backends
-//! cpu,gpu] [--solvers cg,cholesky] [--out DIR] [--timeout SECS]`
+//! cpu,gpu] [--solvers cg,cholesky] [--out DIR] [--timeout SECS] [--gpu-max-faces N]`
+//! (`--timeout` is per case: a child still running then is stopped and the case noted).
 //!
 //! For each size a CAD-like part is generated (`generate::cad_part_with_faces`, not timed),
 //! noised (σ = 0.2 along the normals, fixed seed) and written as OBJ to a temporary file
@@ -45,6 +46,8 @@ struct Options {
     solvers: Vec<String>,
     out: PathBuf,
     timeout: Duration,
+    /// GPU cases above this many faces are skipped (a software adapter is slow).
+    gpu_max_faces: usize,
 }
 
 /// What a child reports on stdout.
@@ -66,7 +69,7 @@ struct ChildResult {
 
 fn usage() -> String {
     "usage: cargo bench --bench scaling -- [--sizes 10000,100000,1000000] [--backends cpu,gpu] \
-     [--solvers cg,cholesky] [--out DIR] [--timeout SECS]"
+     [--solvers cg,cholesky] [--out DIR] [--timeout SECS] [--gpu-max-faces N]"
         .into()
 }
 
@@ -77,8 +80,15 @@ fn parse_list(v: &str) -> Vec<String> {
         .collect()
 }
 
+/// The command line: the parent's options, or the child flag and its `--name value` pairs.
+struct Parsed {
+    opts: Options,
+    child: bool,
+    pairs: Vec<(String, String)>,
+}
+
 /// Reads `--name VALUE` / `--name=VALUE` pairs; `--bench` (passed by cargo) is ignored.
-fn parse_args(args: &[String]) -> Result<(Options, bool, Vec<(String, String)>), String> {
+fn parse_args(args: &[String]) -> Result<Parsed, String> {
     let mut opts = Options {
         sizes: vec![10_000, 100_000, 1_000_000],
         backends: vec!["cpu".into(), "gpu".into()],
@@ -87,6 +97,7 @@ fn parse_args(args: &[String]) -> Result<(Options, bool, Vec<(String, String)>),
             .join("target")
             .join("bench"),
         timeout: Duration::from_secs(600),
+        gpu_max_faces: usize::MAX,
     };
     let mut child = false;
     let mut pairs = Vec::new();
@@ -131,6 +142,12 @@ fn parse_args(args: &[String]) -> Result<(Options, bool, Vec<(String, String)>),
             "backends" => opts.backends = parse_list(&value),
             "solvers" => opts.solvers = parse_list(&value),
             "out" => opts.out = PathBuf::from(value),
+            "gpu-max-faces" => {
+                opts.gpu_max_faces = value
+                    .replace('_', "")
+                    .parse()
+                    .map_err(|e| format!("--gpu-max-faces: '{value}': {e}"))?;
+            }
             "timeout" => {
                 let s: u64 = value
                     .parse()
@@ -158,7 +175,7 @@ fn parse_args(args: &[String]) -> Result<(Options, bool, Vec<(String, String)>),
             return Err("--sizes: give face counts > 0".into());
         }
     }
-    Ok((opts, child, pairs))
+    Ok(Parsed { opts, child, pairs })
 }
 
 /// The child: read the mesh, prepare, run one backend/solver, print a [`ChildResult`].
@@ -545,6 +562,13 @@ fn parent_main(opts: Options) -> Result<(), String> {
                     skipped.push(format!("{n} faces gpu: no GPU adapter ({why})"));
                     continue;
                 }
+                if n > opts.gpu_max_faces {
+                    skipped.push(format!(
+                        "{n} faces gpu: above --gpu-max-faces {}",
+                        opts.gpu_max_faces
+                    ));
+                    continue;
+                }
                 todo.push((b.clone(), "cg".into()));
                 continue;
             }
@@ -731,7 +755,7 @@ fn parent_main(opts: Options) -> Result<(), String> {
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let (opts, child, pairs) = match parse_args(&args) {
+    let Parsed { opts, child, pairs } = match parse_args(&args) {
         Ok(x) => x,
         Err(e) => {
             eprintln!("{e}");

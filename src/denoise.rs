@@ -32,7 +32,10 @@ impl std::str::FromStr for Backend {
             "cpu" => Ok(Backend::Cpu),
             "gpu" => Ok(Backend::Gpu),
             "auto" => Ok(Backend::Auto),
-            other => Err(Error::param("backend", format!("'{other}' is not one of cpu, gpu, auto"))),
+            other => Err(Error::param(
+                "backend",
+                format!("'{other}' is not one of cpu, gpu, auto"),
+            )),
         }
     }
 }
@@ -75,7 +78,10 @@ impl DenoiseOptions {
         for (name, v) in [("alpha", self.alpha), ("r", self.r)] {
             if let Some(v) = v {
                 if !(v.is_finite() && v > 0.0) {
-                    return Err(Error::param(name, format!("must be a finite number > 0, got {v}")));
+                    return Err(Error::param(
+                        name,
+                        format!("must be a finite number > 0, got {v}"),
+                    ));
                 }
             }
         }
@@ -122,7 +128,10 @@ impl Problem {
     /// Checks the mesh and prepares it. `context` (usually the file name) prefixes errors.
     pub fn new(mesh: &Mesh, context: &str) -> Result<Self> {
         if mesh.faces.is_empty() {
-            return Err(Error::invalid_mesh(context, "the mesh has no faces: nothing to denoise"));
+            return Err(Error::invalid_mesh(
+                context,
+                "the mesh has no faces: nothing to denoise",
+            ));
         }
         let nv = mesh.positions.len();
         for (i, f) in mesh.faces.iter().enumerate() {
@@ -133,12 +142,23 @@ impl Problem {
                 ));
             }
         }
-        if let Some(i) = mesh.positions.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
-            return Err(Error::invalid_mesh(context, format!("vertex {i} has a non-finite coordinate")));
+        if let Some(i) = mesh
+            .positions
+            .iter()
+            .position(|p| p.iter().any(|c| !c.is_finite()))
+        {
+            return Err(Error::invalid_mesh(
+                context,
+                format!("vertex {i} has a non-finite coordinate"),
+            ));
         }
         let (lo, hi) = mesh.bounding_box();
         let normalization = Normalization::from_bbox(lo, hi);
-        let positions: Vec<V3> = mesh.positions.iter().map(|&p| normalization.forward(p)).collect();
+        let positions: Vec<V3> = mesh
+            .positions
+            .iter()
+            .map(|&p| normalization.forward(p))
+            .collect();
         let mut topology = Topology::new(nv, &mesh.faces);
         let geometry = Geometry::new(&topology, &positions, &mesh.faces);
         if geometry.n_degenerate_faces == mesh.faces.len() {
@@ -171,7 +191,10 @@ impl Problem {
 
     /// α and r for a run: the options' values where given, the estimate's otherwise.
     pub fn parameters(&self, opts: &DenoiseOptions) -> (f64, f64) {
-        (opts.alpha.unwrap_or(self.estimate.alpha), opts.r.unwrap_or(self.estimate.r))
+        (
+            opts.alpha.unwrap_or(self.estimate.alpha),
+            opts.r.unwrap_or(self.estimate.r),
+        )
     }
 }
 
@@ -215,6 +238,8 @@ pub struct DenoiseReport {
     pub filter_seconds: f64,
     /// Seconds: vertex update.
     pub vertex_seconds: f64,
+    /// Dispatches, readbacks and CG work of a GPU run.
+    pub gpu_stats: Option<crate::gpu::GpuStats>,
 }
 
 /// The result of a run: the denoised positions (input frame), the filtered normals and the
@@ -307,6 +332,7 @@ pub fn run(
         report.solver = "cg (f32, GPU)".into();
         let out = crate::gpu::run_problem(ctx, problem, &params, opts.vertex_iterations, progress)?;
         report.vertex_seconds = out.vertex_seconds;
+        report.gpu_stats = Some(out.stats);
         (out.normals, out.positions, out.filter)
     } else {
         report.backend = "cpu".into();
@@ -315,10 +341,16 @@ pub fn run(
             SolverKind::Cg => "cg (Jacobi, f64)".into(),
         };
         let mut filter = NormalFilter::new(topo, &problem.geometry, params)?;
-        let (normals, f) = filter.run(&problem.normals_in, |k| progress(k))?;
+        let (normals, f) = filter.run(&problem.normals_in, &mut *progress)?;
         let t = Instant::now();
         let mut positions = problem.positions.clone();
-        crate::vertex_update::update_vertices(topo, &problem.faces, &normals, &mut positions, opts.vertex_iterations);
+        crate::vertex_update::update_vertices(
+            topo,
+            &problem.faces,
+            &normals,
+            &mut positions,
+            opts.vertex_iterations,
+        );
         report.vertex_seconds = t.elapsed().as_secs_f64();
         (normals, positions, f)
     };
@@ -330,11 +362,17 @@ pub fn run(
     report.setup_seconds = filter.setup_seconds;
     report.filter_seconds = filter.iterate_seconds;
     if positions.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
-        return Err(Error::solver("the vertex update produced non-finite positions"));
+        return Err(Error::solver(
+            "the vertex update produced non-finite positions",
+        ));
     }
     // Back to the input frame as input + scaled displacement (exact for unmoved vertices).
     let scale = problem.normalization.scale;
-    for ((p, p0), pn) in positions.iter_mut().zip(&problem.input_positions).zip(&problem.positions) {
+    for ((p, p0), pn) in positions
+        .iter_mut()
+        .zip(&problem.input_positions)
+        .zip(&problem.positions)
+    {
         *p = [
             p0[0] + (p[0] - pn[0]) * scale,
             p0[1] + (p[1] - pn[1]) * scale,

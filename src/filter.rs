@@ -56,19 +56,31 @@ impl FilterParams {
     /// Checks every value's domain before any work starts.
     pub fn validate(&self) -> Result<()> {
         if !(self.alpha.is_finite() && self.alpha > 0.0) {
-            return Err(Error::param("alpha", format!("must be a finite number > 0, got {}", self.alpha)));
+            return Err(Error::param(
+                "alpha",
+                format!("must be a finite number > 0, got {}", self.alpha),
+            ));
         }
         if !(self.r.is_finite() && self.r > 0.0) {
-            return Err(Error::param("r", format!("must be a finite number > 0, got {}", self.r)));
+            return Err(Error::param(
+                "r",
+                format!("must be a finite number > 0, got {}", self.r),
+            ));
         }
         if self.max_iterations == 0 {
             return Err(Error::param("max-iters", "must be at least 1"));
         }
         if !(self.eps.is_finite() && self.eps >= 0.0) {
-            return Err(Error::param("eps", format!("must be a finite number >= 0, got {}", self.eps)));
+            return Err(Error::param(
+                "eps",
+                format!("must be a finite number >= 0, got {}", self.eps),
+            ));
         }
         if !(self.cg_tolerance.is_finite() && self.cg_tolerance > 0.0 && self.cg_tolerance < 1.0) {
-            return Err(Error::param("cg-tol", format!("must be in (0, 1), got {}", self.cg_tolerance)));
+            return Err(Error::param(
+                "cg-tol",
+                format!("must be in (0, 1), got {}", self.cg_tolerance),
+            ));
         }
         if self.cg_max_iterations == 0 {
             return Err(Error::param("cg-max-iters", "must be at least 1"));
@@ -208,7 +220,11 @@ impl<'a> NormalFilter<'a> {
         let a = SystemMatrix::assemble(topo, geom, params.alpha, params.r);
         let solver: Box<dyn NSolver> = match params.solver {
             SolverKind::Cholesky => Box::new(CholeskySolver::new(&a)?),
-            SolverKind::Cg => Box::new(CgSolver::new(a, params.cg_tolerance, params.cg_max_iterations)),
+            SolverKind::Cg => Box::new(CgSolver::new(
+                a,
+                params.cg_tolerance,
+                params.cg_max_iterations,
+            )),
         };
         Ok(NormalFilter {
             topo,
@@ -230,9 +246,22 @@ impl<'a> NormalFilter<'a> {
     }
 
     /// One ALM iteration in place; returns `‖N^k − N^{k−1}‖²_V` and the solve's stats.
-    pub fn step(&mut self, n_in: &[V3], state: &mut AlmState, first: bool) -> Result<(f64, SolveStats)> {
+    pub fn step(
+        &mut self,
+        n_in: &[V3],
+        state: &mut AlmState,
+        first: bool,
+    ) -> Result<(f64, SolveStats)> {
         let (alpha, r) = (self.params.alpha, self.params.r);
-        let b = rhs(self.topo, self.geom, n_in, &state.lambda, &state.p, alpha, r);
+        let b = rhs(
+            self.topo,
+            self.geom,
+            n_in,
+            &state.lambda,
+            &state.p,
+            alpha,
+            r,
+        );
         let previous = state.normals.clone();
         let stats = self.solver.solve(&b, &mut state.normals)?;
         normalize(&mut state.normals);
@@ -250,7 +279,11 @@ impl<'a> NormalFilter<'a> {
     }
 
     /// Runs Algorithm 1 from `n_in`; `progress(k)` is called after each iteration.
-    pub fn run(&mut self, n_in: &[V3], mut progress: impl FnMut(usize)) -> Result<(Vec<V3>, FilterReport)> {
+    pub fn run(
+        &mut self,
+        n_in: &[V3],
+        mut progress: impl FnMut(usize),
+    ) -> Result<(Vec<V3>, FilterReport)> {
         let t0 = std::time::Instant::now();
         let mut state = self.initial_state(n_in);
         let mut report = FilterReport {
@@ -265,7 +298,9 @@ impl<'a> NormalFilter<'a> {
             report.cg_max_residual = report.cg_max_residual.max(stats.relative_residual);
             progress(k + 1);
             if !change.is_finite() {
-                return Err(Error::solver("the normal filter diverged (non-finite normals)"));
+                return Err(Error::solver(
+                    "the normal filter diverged (non-finite normals)",
+                ));
             }
             if change < self.params.eps {
                 report.converged = true;

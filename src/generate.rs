@@ -105,7 +105,8 @@ pub fn cad_part(n: usize) -> Mesh {
         // Smooth bulge on the front side (y = 0), vanishing at its border.
         if j == 0.0 {
             let (u, v) = (x / lx, z / lz.max(1e-12));
-            let b = (std::f64::consts::PI * u).sin() * (std::f64::consts::PI * v.clamp(0.0, 1.0)).sin();
+            let b =
+                (std::f64::consts::PI * u).sin() * (std::f64::consts::PI * v.clamp(0.0, 1.0)).sin();
             *p = [x, -0.15 * b, z];
             continue;
         }

@@ -20,14 +20,14 @@ pub mod metrics;
 pub mod noise;
 pub mod operators;
 pub mod params;
-pub mod resources;
 pub mod render;
 pub mod report;
+pub mod resources;
 pub mod solver;
 pub mod topology;
 pub mod tune;
 pub mod vertex_update;
 
-pub use error::{Error, Result};
 pub use denoise::{denoise, Backend, DenoiseOptions, DenoiseReport};
+pub use error::{Error, Result};
 pub use mesh::Mesh;

@@ -25,8 +25,13 @@ pub struct Normalization {
 impl Normalization {
     /// Centre of the bounding box and its diagonal (1 for a degenerate, zero-size box).
     pub fn from_bbox(lo: V3, hi: V3) -> Self {
-        let center = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0];
-        let d = ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt();
+        let center = [
+            (lo[0] + hi[0]) / 2.0,
+            (lo[1] + hi[1]) / 2.0,
+            (lo[2] + hi[2]) / 2.0,
+        ];
+        let d =
+            ((hi[0] - lo[0]).powi(2) + (hi[1] - lo[1]).powi(2) + (hi[2] - lo[2]).powi(2)).sqrt();
         Normalization {
             center,
             scale: if d > 0.0 && d.is_finite() { d } else { 1.0 },
@@ -36,7 +41,11 @@ impl Normalization {
     /// Input frame → normalised frame.
     pub fn forward(&self, p: V3) -> V3 {
         let s = 1.0 / self.scale;
-        [(p[0] - self.center[0]) * s, (p[1] - self.center[1]) * s, (p[2] - self.center[2]) * s]
+        [
+            (p[0] - self.center[0]) * s,
+            (p[1] - self.center[1]) * s,
+            (p[2] - self.center[2]) * s,
+        ]
     }
 
     /// Normalised frame → input frame.
@@ -123,7 +132,11 @@ pub fn estimate(
         x,
         tv_energy,
         n_edges,
-        mean_jump: if total_length > 0.0 { tv_energy / total_length } else { 0.0 },
+        mean_jump: if total_length > 0.0 {
+            tv_energy / total_length
+        } else {
+            0.0
+        },
         median_jump,
         tail_fraction,
         alpha,

@@ -282,19 +282,22 @@ impl NSolver for CgSolver {
                     beta[c] = rz_new[c] / rz[c];
                 }
             }
-            self.p
-                .par_iter_mut()
-                .zip(&self.z)
-                .for_each(|(p, z)| {
-                    for c in 0..3 {
-                        p[c] = z[c] + beta[c] * p[c];
-                    }
-                });
+            self.p.par_iter_mut().zip(&self.z).for_each(|(p, z)| {
+                for c in 0..3 {
+                    p[c] = z[c] + beta[c] * p[c];
+                }
+            });
             rz = rz_new;
             iterations += 1;
         }
         let relative_residual = (0..3)
-            .map(|c| if bb[c] > 0.0 { (rr[c] / bb[c]).sqrt() } else { 0.0 })
+            .map(|c| {
+                if bb[c] > 0.0 {
+                    (rr[c] / bb[c]).sqrt()
+                } else {
+                    0.0
+                }
+            })
             .fold(0.0, f64::max);
         if !relative_residual.is_finite() {
             return Err(Error::solver("CG produced a non-finite residual"));

@@ -141,8 +141,9 @@ impl Topology {
         }
         drop(incident);
 
-        let (vertex_face_offsets, vertex_faces) = csr(n_vertices, faces.iter().enumerate().flat_map(
-            |(fi, f)| {
+        let (vertex_face_offsets, vertex_faces) = csr(
+            n_vertices,
+            faces.iter().enumerate().flat_map(|(fi, f)| {
                 let mut vs = *f;
                 // A repeated vertex index lists the face once for that vertex.
                 if vs[1] == vs[0] {
@@ -154,8 +155,8 @@ impl Topology {
                 vs.into_iter()
                     .filter(|&v| v != u32::MAX)
                     .map(move |v| (v as usize, fi as u32))
-            },
-        ));
+            }),
+        );
         let (face_jump_offsets, face_jumps) = csr(
             n_faces,
             jump_edges

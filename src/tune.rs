@@ -28,7 +28,10 @@ impl std::str::FromStr for TuneMetric {
         match s {
             "msae" => Ok(TuneMetric::Msae),
             "ev2" => Ok(TuneMetric::Ev2),
-            o => Err(Error::param("metric", format!("'{o}' is not one of msae, ev2"))),
+            o => Err(Error::param(
+                "metric",
+                format!("'{o}' is not one of msae, ev2"),
+            )),
         }
     }
 }
@@ -106,7 +109,11 @@ pub fn tune(
     let (a0, r0) = (problem.estimate.alpha, problem.estimate.r);
     let default = evaluate(&problem, noisy, clean, base, a0, r0, metric)?;
     let mut samples = vec![default];
-    let grid = |ca: f64, cr: f64, step: f64, ka: std::ops::RangeInclusive<i32>, kr: std::ops::RangeInclusive<i32>| {
+    let grid = |ca: f64,
+                cr: f64,
+                step: f64,
+                ka: std::ops::RangeInclusive<i32>,
+                kr: std::ops::RangeInclusive<i32>| {
         let mut v = Vec::new();
         for i in ka {
             for j in kr.clone() {
@@ -149,10 +156,17 @@ pub fn tune(
             best.alpha,
             best.r,
             best.msae_deg,
-            if metric == TuneMetric::Ev2 { format!(", E_v2 {:.4e}", best.ev2) } else { String::new() }
+            if metric == TuneMetric::Ev2 {
+                format!(", E_v2 {:.4e}", best.ev2)
+            } else {
+                String::new()
+            }
         ));
         let edge = step.powi(k) * 0.99;
-        let on_edge = best.alpha / ca > edge || ca / best.alpha > edge || best.r / cr > edge || cr / best.r > edge;
+        let on_edge = best.alpha / ca > edge
+            || ca / best.alpha > edge
+            || best.r / cr > edge
+            || cr / best.r > edge;
         if step == 2.0 && on_edge && round < 4 {
             rounds.insert(round + 1, (2.0, 2));
         } else if step == 2.0 && rounds.len() == round + 1 {

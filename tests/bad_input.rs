@@ -154,6 +154,11 @@ fn content_of_another_format() {
         b"hello world\n",
         &["line 1", "expected an OFF header", "'hello'"],
     );
+    read_err(
+        "stl.obj",
+        b"solid cube\n facet normal 0 0 1\n",
+        &["ASCII STL"],
+    );
 }
 
 // ---- truncated files and lying header counts ----

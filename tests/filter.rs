@@ -18,7 +18,11 @@ fn mean_angle(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
     let s: f64 = a
         .iter()
         .zip(b)
-        .map(|(x, y)| (x[0] * y[0] + x[1] * y[1] + x[2] * y[2]).clamp(-1.0, 1.0).acos())
+        .map(|(x, y)| {
+            (x[0] * y[0] + x[1] * y[1] + x[2] * y[2])
+                .clamp(-1.0, 1.0)
+                .acos()
+        })
         .sum();
     s / a.len() as f64 * 180.0 / std::f64::consts::PI
 }
@@ -54,7 +58,12 @@ fn noisy_cube_is_recovered_with_flat_faces_and_sharp_edges() {
     let mut err: Vec<f64> = nd
         .iter()
         .zip(&nc)
-        .map(|(a, b)| (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]).clamp(-1.0, 1.0).acos().to_degrees())
+        .map(|(a, b)| {
+            (a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+                .clamp(-1.0, 1.0)
+                .acos()
+                .to_degrees()
+        })
         .collect();
     err.sort_by(|a, b| a.total_cmp(b));
     let p90 = err[err.len() * 9 / 10];
@@ -65,9 +74,16 @@ fn noisy_cube_is_recovered_with_flat_faces_and_sharp_edges() {
     let g = Geometry::new(&t, &denoised.positions, &denoised.faces);
     let tv = tvdenoise::operators::total_variation(&t, &g, &g.normals);
     let tv_clean = 12.0 * 2f64.sqrt();
-    assert!((tv - tv_clean).abs() / tv_clean < 0.25, "TV {tv:.3} vs clean {tv_clean:.3}");
+    assert!(
+        (tv - tv_clean).abs() / tv_clean < 0.25,
+        "TV {tv:.3} vs clean {tv_clean:.3}"
+    );
     // The output keeps the frame: the centroid barely moves.
-    let c = |m: &Mesh| m.positions.iter().fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]]);
+    let c = |m: &Mesh| {
+        m.positions
+            .iter()
+            .fold([0.0; 3], |a, p| [a[0] + p[0], a[1] + p[1], a[2] + p[2]])
+    };
     let (c0, c1) = (c(&clean), c(&denoised));
     let n = clean.n_vertices() as f64;
     assert!((0..3).all(|k| ((c0[k] - c1[k]) / n).abs() < 0.01));
@@ -85,7 +101,10 @@ fn cholesky_and_cg_agree() {
     opts.solver = SolverKind::Cg;
     let b = run(&problem, &opts, None, &mut |_| {}).unwrap();
     let d = mean_angle(&a.normals, &b.normals);
-    eprintln!("cholesky vs cg: {d:.5}° mean, iterations {} vs {}", a.report.iterations, b.report.iterations);
+    eprintln!(
+        "cholesky vs cg: {d:.5}° mean, iterations {} vs {}",
+        a.report.iterations, b.report.iterations
+    );
     assert!(d < 0.01, "{d}°");
     assert!(b.report.cg_iterations > 0);
 }
@@ -95,16 +114,40 @@ fn bad_parameters_are_refused_before_work() {
     let (_, noisy) = noisy_cube();
     let problem = Problem::new(&noisy, "cube").unwrap();
     for opts in [
-        DenoiseOptions { alpha: Some(0.0), ..Default::default() },
-        DenoiseOptions { alpha: Some(-1.0), ..Default::default() },
-        DenoiseOptions { r: Some(f64::NAN), ..Default::default() },
-        DenoiseOptions { r: Some(f64::INFINITY), ..Default::default() },
-        DenoiseOptions { max_iterations: 0, ..Default::default() },
-        DenoiseOptions { vertex_iterations: 0, ..Default::default() },
-        DenoiseOptions { eps: -1.0, ..Default::default() },
+        DenoiseOptions {
+            alpha: Some(0.0),
+            ..Default::default()
+        },
+        DenoiseOptions {
+            alpha: Some(-1.0),
+            ..Default::default()
+        },
+        DenoiseOptions {
+            r: Some(f64::NAN),
+            ..Default::default()
+        },
+        DenoiseOptions {
+            r: Some(f64::INFINITY),
+            ..Default::default()
+        },
+        DenoiseOptions {
+            max_iterations: 0,
+            ..Default::default()
+        },
+        DenoiseOptions {
+            vertex_iterations: 0,
+            ..Default::default()
+        },
+        DenoiseOptions {
+            eps: -1.0,
+            ..Default::default()
+        },
     ] {
         let e = run(&problem, &opts, None, &mut |_| {}).unwrap_err();
-        assert!(matches!(e, tvdenoise::Error::InvalidParameter { .. }), "{e}");
+        assert!(
+            matches!(e, tvdenoise::Error::InvalidParameter { .. }),
+            "{e}"
+        );
     }
 }
 
@@ -128,16 +171,21 @@ fn imperfect_meshes_give_finite_results() {
     m.positions.push([7.0, 7.0, 7.0]); // unreferenced
     let other = generate::sphere(3);
     let base = m.positions.len() as u32;
-    m.positions.extend(other.positions.iter().map(|p| [p[0] + 3.0, p[1], p[2]]));
-    m.faces.extend(other.faces.iter().map(|f| f.map(|i| i + base)));
+    m.positions
+        .extend(other.positions.iter().map(|p| [p[0] + 3.0, p[1], p[2]]));
+    m.faces
+        .extend(other.faces.iter().map(|f| f.map(|i| i + base)));
     let problem = Problem::new(&m, "imperfect").unwrap();
     for solver in [SolverKind::Cg, SolverKind::Cholesky] {
-        let opts = DenoiseOptions { solver, ..Default::default() };
+        let opts = DenoiseOptions {
+            solver,
+            ..Default::default()
+        };
         let out = run(&problem, &opts, None, &mut |_| {}).unwrap();
         assert!(out.positions.iter().flatten().all(|c| c.is_finite()));
         assert!(out.normals.iter().flatten().all(|c| c.is_finite()));
         assert_eq!(out.report.n_components, 3); // cube (with its extra faces), the lone degenerate face, sphere
-        // The unreferenced vertex does not move.
+                                                // The unreferenced vertex does not move.
         assert_eq!(out.positions[(base - 1) as usize], [7.0, 7.0, 7.0]);
     }
 }
@@ -147,10 +195,16 @@ fn meshes_that_cannot_be_denoised_are_errors() {
     let empty = Mesh::new(vec![[0.0; 3]; 3], vec![]);
     let e = Problem::new(&empty, "empty.obj").unwrap_err().to_string();
     assert!(e.contains("empty.obj") && e.contains("no faces"), "{e}");
-    let flat = Mesh::new(vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]], vec![[0, 1, 2]]);
+    let flat = Mesh::new(
+        vec![[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]],
+        vec![[0, 1, 2]],
+    );
     let e = Problem::new(&flat, "flat.obj").unwrap_err().to_string();
     assert!(e.contains("flat.obj") && e.contains("degenerate"), "{e}");
-    let nan = Mesh::new(vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, f64::NAN, 0.0]], vec![[0, 1, 2]]);
+    let nan = Mesh::new(
+        vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, f64::NAN, 0.0]],
+        vec![[0, 1, 2]],
+    );
     assert!(Problem::new(&nan, "nan.obj").is_err());
     let oob = Mesh::new(vec![[0.0; 3], [1.0, 0.0, 0.0]], vec![[0, 1, 2]]);
     assert!(Problem::new(&oob, "oob.obj").is_err());

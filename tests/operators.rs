@@ -6,7 +6,9 @@ use tvdenoise::topology::Topology;
 
 /// A tiny deterministic generator so the tests need no RNG crate.
 fn lcg(seed: &mut u64) -> f64 {
-    *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
 }
 
@@ -24,11 +26,18 @@ fn gradient_and_divergence_are_adjoint() {
     for mesh in [generate::cad_part(6), open] {
         let (t, g) = setup(&mesh);
         let mut s = 7u64;
-        let u: Vec<[f64; 3]> = (0..t.n_faces).map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)]).collect();
-        let p: Vec<[f64; 3]> = (0..t.jump_edges.len()).map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)]).collect();
+        let u: Vec<[f64; 3]> = (0..t.n_faces)
+            .map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)])
+            .collect();
+        let p: Vec<[f64; 3]> = (0..t.jump_edges.len())
+            .map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)])
+            .collect();
         let lhs = inner_q(&g, &jump(&t, &u), &p);
         let rhs = -inner_v(&g, &u, &divergence(&t, &g, &p));
-        assert!((lhs - rhs).abs() <= 1e-12 * lhs.abs().max(1.0), "{lhs} vs {rhs}");
+        assert!(
+            (lhs - rhs).abs() <= 1e-12 * lhs.abs().max(1.0),
+            "{lhs} vs {rhs}"
+        );
         assert!(lhs.abs() > 1e-6, "the identity must not hold trivially");
     }
 }
@@ -43,8 +52,12 @@ fn adjoint_holds_with_flipped_faces() {
     let (t, g) = setup(&mesh);
     assert!(t.n_inconsistent_edges > 0);
     let mut s = 3u64;
-    let u: Vec<[f64; 3]> = (0..t.n_faces).map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)]).collect();
-    let p: Vec<[f64; 3]> = (0..t.jump_edges.len()).map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)]).collect();
+    let u: Vec<[f64; 3]> = (0..t.n_faces)
+        .map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)])
+        .collect();
+    let p: Vec<[f64; 3]> = (0..t.jump_edges.len())
+        .map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)])
+        .collect();
     let lhs = inner_q(&g, &jump(&t, &u), &p);
     let rhs = -inner_v(&g, &u, &divergence(&t, &g, &p));
     assert!((lhs - rhs).abs() <= 1e-12 * lhs.abs().max(1.0));

@@ -23,7 +23,7 @@ fn closed_cube_is_a_consistent_manifold() {
 fn boundary_flips_nonmanifold_duplicates_and_isolated_vertices() {
     // Two triangles sharing an edge, plus a third on the same edge (fin), a duplicate of the
     // first, a flipped neighbour elsewhere and an isolated vertex.
-    let positions = vec![
+    let positions = [
         [0.0, 0.0, 0.0],
         [1.0, 0.0, 0.0],
         [0.0, 1.0, 0.0],
@@ -34,8 +34,8 @@ fn boundary_flips_nonmanifold_duplicates_and_isolated_vertices() {
     let faces = vec![[0, 1, 2], [2, 1, 3], [1, 4, 2], [0, 1, 2]];
     let t = Topology::new(positions.len(), &faces);
     assert_eq!(t.n_nonmanifold_edges, 1); // edge 1-2 has four faces
-    // The duplicate shares edges 0-1 and 0-2 with face 0 running the same way; coincident
-    // faces compare their normals directly (σ = +1), they are not "flipped".
+                                          // The duplicate shares edges 0-1 and 0-2 with face 0 running the same way; coincident
+                                          // faces compare their normals directly (σ = +1), they are not "flipped".
     let dup: Vec<_> = t.jump_edges.iter().filter(|e| e.faces == [0, 3]).collect();
     assert_eq!(dup.len(), 2);
     assert!(dup.iter().all(|e| e.sign == 1.0));

@@ -4,7 +4,9 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
 use std::time::Instant;
 use tvdenoise::denoise::{run as run_denoiser, Backend, DenoiseOptions, Problem};
-use tvdenoise::mesh::io::{check_output, install_interrupt_cleanup, read_mesh, write_mesh, WriteOptions};
+use tvdenoise::mesh::io::{
+    check_output, install_interrupt_cleanup, read_mesh, write_mesh, WriteOptions,
+};
 use tvdenoise::resources;
 use tvdenoise::solver::SolverKind;
 use tvdenoise::{Error, Result};
@@ -101,7 +103,11 @@ pub fn run(args: Args) -> Result<()> {
     let read_seconds = t.elapsed().as_secs_f64();
 
     if opts.backend == Backend::Cpu {
-        let need = resources::estimate_cpu_bytes(mesh.n_vertices(), mesh.n_faces(), opts.solver == SolverKind::Cholesky);
+        let need = resources::estimate_cpu_bytes(
+            mesh.n_vertices(),
+            mesh.n_faces(),
+            opts.solver == SolverKind::Cholesky,
+        );
         if let Some(avail) = resources::available_bytes() {
             if need > avail {
                 return Err(Error::Resource {
@@ -122,7 +128,10 @@ pub fn run(args: Args) -> Result<()> {
     let problem = Problem::new(&mesh, &context)?;
     let prepare_seconds = t.elapsed().as_secs_f64();
 
-    let bar = ProgressBar::with_draw_target(Some(opts.max_iterations as u64), ProgressDrawTarget::hidden());
+    let bar = ProgressBar::with_draw_target(
+        Some(opts.max_iterations as u64),
+        ProgressDrawTarget::hidden(),
+    );
     bar.set_style(
         ProgressStyle::with_template("{spinner} ALM {pos}/{len} [{elapsed_precise}] {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -181,7 +190,11 @@ fn print_summary(s: &Summary) {
     let src = |est: bool| if est { "estimated" } else { "given" };
     println!(
         "parameters: x = E/tvEnergy = {:.1}, alpha = {:.4} ({}), r = {:.4} ({})",
-        r.x, r.alpha, src(r.alpha_estimated), r.r, src(r.r_estimated)
+        r.x,
+        r.alpha,
+        src(r.alpha_estimated),
+        r.r,
+        src(r.r_estimated)
     );
     println!("backend: {}, solver: {}", r.backend, r.solver);
     println!(
@@ -192,6 +205,15 @@ fn print_summary(s: &Summary) {
         r.cg_iterations,
         r.cg_max_residual
     );
+    if let Some(g) = &r.gpu_stats {
+        println!(
+            "gpu: {:.1} dispatches and {:.2} readbacks per ALM iteration; vertex update {} dispatches, {} readbacks",
+            g.dispatches_per_iteration(),
+            g.readbacks_per_iteration(),
+            g.vertex_dispatches,
+            g.vertex_readbacks
+        );
+    }
     println!(
         "time: read {:.3} s, prepare {:.3} s, setup {:.3} s, filter {:.3} s, vertex update ({} iterations) {:.3} s, write {:.3} s, total {:.3} s",
         s.read_seconds, r.prepare_seconds, r.setup_seconds, r.filter_seconds, r.vertex_iterations, r.vertex_seconds, s.write_seconds, s.total_seconds

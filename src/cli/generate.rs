@@ -47,7 +47,19 @@ pub fn run(args: Args) -> Result<()> {
         Shape::Cube => generate::cube(n),
         Shape::Sphere => generate::sphere(n),
     };
-    write_mesh(&args.output, &mesh, &WriteOptions { force: args.force, ..Default::default() })?;
-    println!("{}: {} vertices, {} faces", args.output.display(), mesh.n_vertices(), mesh.n_faces());
+    write_mesh(
+        &args.output,
+        &mesh,
+        &WriteOptions {
+            force: args.force,
+            ..Default::default()
+        },
+    )?;
+    println!(
+        "{}: {} vertices, {} faces",
+        args.output.display(),
+        mesh.n_vertices(),
+        mesh.n_faces()
+    );
     Ok(())
 }

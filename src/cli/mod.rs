@@ -13,7 +13,11 @@ pub mod render;
 pub mod tune;
 
 #[derive(Parser)]
-#[command(name = "tvdenoise", version, about = "Feature-preserving mesh denoising by vectorial total variation (Zhang et al. 2015)")]
+#[command(
+    name = "tvdenoise",
+    version,
+    about = "Feature-preserving mesh denoising by vectorial total variation (Zhang et al. 2015)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -53,12 +53,22 @@ pub fn run(args: Args) -> Result<()> {
         res.best.msae_deg,
         res.default.msae_deg / res.best.msae_deg
     );
-    println!("searched surface (alpha, r, MSAE deg{}):", if args.metric == TuneMetric::Ev2 { ", E_v2" } else { "" });
+    println!(
+        "searched surface (alpha, r, MSAE deg{}):",
+        if args.metric == TuneMetric::Ev2 {
+            ", E_v2"
+        } else {
+            ""
+        }
+    );
     let mut s = res.samples.clone();
     s.sort_by(|a, b| a.alpha.total_cmp(&b.alpha).then(a.r.total_cmp(&b.r)));
     for x in s {
         if args.metric == TuneMetric::Ev2 {
-            println!("  {:10.4} {:8.4} {:8.4} {:.4e}", x.alpha, x.r, x.msae_deg, x.ev2);
+            println!(
+                "  {:10.4} {:8.4} {:8.4} {:.4e}",
+                x.alpha, x.r, x.msae_deg, x.ev2
+            );
         } else {
             println!("  {:10.4} {:8.4} {:8.4}", x.alpha, x.r, x.msae_deg);
         }

@@ -154,10 +154,10 @@ pub fn read_mesh_from<R: BufRead>(
         )
     };
     match (format, sniffed) {
-        (Format::Obj, s @ (Sniffed::Ply | Sniffed::Off | Sniffed::Binary)) => {
+        (Format::Obj, s @ (Sniffed::Ply | Sniffed::Off | Sniffed::Stl | Sniffed::Binary)) => {
             return Err(mismatch(s))
         }
-        (Format::Off, s @ (Sniffed::Ply | Sniffed::Obj | Sniffed::Binary)) => {
+        (Format::Off, s @ (Sniffed::Ply | Sniffed::Obj | Sniffed::Stl | Sniffed::Binary)) => {
             return Err(mismatch(s))
         }
         (Format::Ply, s) if s != Sniffed::Ply => {

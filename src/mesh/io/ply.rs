@@ -153,8 +153,10 @@ impl Val {
 
 /// Where a value comes from: the text of an ASCII body or the bytes of a binary one.
 trait Source {
-    /// Starts instance `index` of element `elem`.
-    fn begin(&mut self, elem: &Element, index: u64) -> Result<()>;
+    /// Starts reading the instances of `elem` (names it in later errors).
+    fn start_element(&mut self, elem: &Element);
+    /// Starts instance `index` of the current element.
+    fn begin(&mut self, index: u64) -> Result<()>;
     /// The next value, of type `ty`.
     fn value(&mut self, ty: Scalar) -> Result<Val>;
     /// Ends the current instance (ASCII: nothing may be left on its line).
@@ -176,11 +178,16 @@ struct AsciiSource<'p, R> {
     next: usize,
     elem: String,
     index: u64,
+    count: u64,
 }
 
 impl<R: BufRead> Source for AsciiSource<'_, R> {
-    fn begin(&mut self, elem: &Element, index: u64) -> Result<()> {
+    fn start_element(&mut self, elem: &Element) {
         self.elem = elem.display_name();
+        self.count = elem.count;
+    }
+
+    fn begin(&mut self, index: u64) -> Result<()> {
         self.index = index;
         let next_no = self.lines.line_no() + 1;
         let Some((_, l)) = self.lines.next_significant()? else {
@@ -189,7 +196,7 @@ impl<R: BufRead> Source for AsciiSource<'_, R> {
                 Some(format!("line {next_no}")),
                 format!(
                     "file ends at {} {index} of the {} the header declares (truncated file, or the header's count is too large)",
-                    self.elem, elem.count
+                    self.elem, self.count
                 ),
             ));
         };
@@ -270,21 +277,28 @@ struct BinarySource<'p, R> {
 }
 
 impl<R: Read> Source for BinarySource<'_, R> {
-    fn begin(&mut self, elem: &Element, index: u64) -> Result<()> {
+    fn start_element(&mut self, elem: &Element) {
         self.elem = elem.display_name();
-        self.index = index;
         self.count = elem.count;
+    }
+
+    fn begin(&mut self, index: u64) -> Result<()> {
+        self.index = index;
         Ok(())
     }
 
     fn value(&mut self, ty: Scalar) -> Result<Val> {
         let mut buf = [0u8; 8];
         let n = ty.size();
-        let got = read_full(&mut self.inner, &mut buf[..n]).map_err(|e| Error::io(self.path, e))?;
-        if got < n {
+        // read_exact has a fast path in BufReader; a short read is the end of the data.
+        if let Err(e) = self.inner.read_exact(&mut buf[..n]) {
+            if e.kind() != std::io::ErrorKind::UnexpectedEof {
+                return Err(Error::io(self.path, e));
+            }
             return Err(self.err(format!(
-                "file ends {} bytes into the binary data, inside element {} of the {} '{}' elements the header declares (binary payload too short: truncated file, or the header's count is too large)",
-                self.offset + got as u64,
+                "file ends {} to {} bytes into the binary data, inside element {} of the {} '{}' elements the header declares (binary payload too short: truncated file, or the header's count is too large)",
+                self.offset,
+                self.offset + n as u64,
                 self.index,
                 self.count,
                 self.elem
@@ -382,6 +396,7 @@ pub(super) fn read<R: BufRead>(reader: R, path: &Path, byte_len: u64) -> Result<
                 next: 0,
                 elem: String::new(),
                 index: 0,
+                count: 0,
             };
             read_body(&mut src, &elements, path, body, true)
         }
@@ -696,8 +711,9 @@ fn read_body<S: Source>(
             // such as "element junk 18446744073709551615" from spinning for ages.
             continue;
         }
+        src.start_element(e);
         for i in 0..e.count {
-            src.begin(e, i)?;
+            src.begin(i)?;
             match role {
                 Role::Vertex(p) => {
                     values.clear();

@@ -216,6 +216,8 @@ pub(crate) enum Sniffed {
     Off,
     /// The first significant token is a common OBJ keyword.
     Obj,
+    /// Starts with `solid`: an ASCII STL file.
+    Stl,
     /// NUL bytes or many control characters: not a text file.
     Binary,
     /// Text, but none of the above.
@@ -229,6 +231,7 @@ impl Sniffed {
             Sniffed::Ply => "a PLY file (it starts with a 'ply' header)",
             Sniffed::Off => "an OFF file (it starts with an OFF header)",
             Sniffed::Obj => "an OBJ file",
+            Sniffed::Stl => "an ASCII STL file, which is not supported",
             Sniffed::Binary => "binary data, not text",
             Sniffed::Other => "neither OBJ, OFF nor PLY",
         }
@@ -270,6 +273,9 @@ pub(crate) fn sniff(head: &[u8]) -> Sniffed {
         }
         if is_off_keyword(first) {
             return Sniffed::Off;
+        }
+        if first == b"solid" {
+            return Sniffed::Stl;
         }
         const OBJ_KEYWORDS: [&[u8]; 13] = [
             b"v", b"vt", b"vn", b"vp", b"f", b"o", b"g", b"s", b"l", b"p", b"mtllib", b"usemtl",
