@@ -175,7 +175,20 @@ impl Problem {
             .map(|j| crate::operators::norm(*j))
             .collect();
         let total_length: f64 = geometry.jump_lengths.iter().sum();
-        let estimate = estimate(topology.edges.len(), tv, total_length, &mut magnitudes);
+        let feature_share = crate::params::smoothed_jump_share(
+            &topology,
+            &geometry.areas,
+            &normals_in,
+            crate::params::FEATURE_PASSES,
+            crate::params::FEATURE_THRESHOLD,
+        );
+        let estimate = estimate(
+            topology.edges.len(),
+            tv,
+            total_length,
+            &mut magnitudes,
+            feature_share,
+        );
         drop(magnitudes);
         Ok(Problem {
             topology,
@@ -216,6 +229,8 @@ pub struct DenoiseReport {
     pub mean_jump: f64,
     pub median_jump: f64,
     pub tail_fraction: f64,
+    pub feature_share: f64,
+    pub impulsive: bool,
     pub alpha: f64,
     pub r: f64,
     /// Whether α / r came from the estimate (true) or the user (false).
@@ -307,6 +322,8 @@ pub fn run(
         mean_jump: problem.estimate.mean_jump,
         median_jump: problem.estimate.median_jump,
         tail_fraction: problem.estimate.tail_fraction,
+        feature_share: problem.estimate.feature_share,
+        impulsive: problem.estimate.impulsive,
         alpha,
         r,
         alpha_estimated: opts.alpha.is_none(),

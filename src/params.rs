@@ -88,6 +88,10 @@ pub struct Estimate {
     /// Share of jump edges whose jump exceeds three times the median (sharp features and
     /// impulses: the tail that Gaussian noise alone hardly produces).
     pub tail_fraction: f64,
+    /// [`smoothed_jump_share`] of the input: how much crease survives averaging.
+    pub feature_share: f64,
+    /// True when `mean_jump / median_jump` says the noise is impulsive (few large jumps).
+    pub impulsive: bool,
     pub alpha: f64,
     pub r: f64,
 }
@@ -104,22 +108,44 @@ pub fn jump_statistics(magnitudes: &mut [f64]) -> (f64, f64) {
     (median, tail as f64 / magnitudes.len() as f64)
 }
 
-/// Smallest α and r the rule returns, so that extreme inputs still get a well-posed system.
-const ALPHA_MIN: f64 = 1.0;
-const R_MIN: f64 = 0.01;
+/// Averaging passes and jump threshold of the feature detector ([`smoothed_jump_share`]).
+pub const FEATURE_PASSES: usize = 8;
+pub const FEATURE_THRESHOLD: f64 = 0.3;
 
-/// Default α and r from `x` (see the module docs).
-pub fn default_parameters(x: f64) -> (f64, f64) {
+/// `mean_jump / median_jump` above this means impulsive noise (Gaussian noise gave ≤ 1.37 on
+/// all 18 Gaussian inputs of `../shared/data`, impulsive noise ≥ 2.15).
+const IMPULSIVE_RATIO: f64 = 1.8;
+
+/// The default rule (see README "Parameters" for the measurements behind each constant):
+/// - α = 1.5 x for Gaussian noise (the oracle's α / x was 1.3–1.6 on fandisk and bunny,
+///   against 0.8–1.2 from eq. 16 below x = 350), 0.7 x for impulsive noise;
+/// - r = 0.05 on smooth shapes, rising to `0.075 / ν²` (ν the mean jump, clamped to
+///   [0.2, 1.3]) on piecewise-flat ones, blended by [`smoothed_jump_share`] between 1.5% and
+///   3%. Large r keeps creases and staircases smooth surfaces (Sec. 5.1); the oracle's r was
+///   ≈ 0.05 on bunny and 0.4–1.5 on fandisk.
+pub fn default_parameters(
+    x: f64,
+    mean_jump: f64,
+    impulsive: bool,
+    feature_share: f64,
+) -> (f64, f64) {
     let x = if x.is_finite() { x } else { 1e6 };
-    (alpha_eq16(x).max(ALPHA_MIN), r_eq17_upper(x).max(R_MIN))
+    let alpha = if impulsive { 0.7 * x } else { 1.5 * x };
+    let nu = mean_jump.max(1e-3);
+    let r_cad = (0.075 / (nu * nu)).clamp(0.2, 1.3);
+    let t = ((feature_share - 0.015) / 0.015).clamp(0.0, 1.0);
+    let blend = t * t * (3.0 - 2.0 * t);
+    let r = 0.05 + (r_cad - 0.05) * blend;
+    (alpha.max(1.0), r)
 }
 
-/// Estimates α and r from the TV energy of the noisy normals.
+/// Estimates α and r from the noisy normals' statistics.
 pub fn estimate(
     n_edges: usize,
     tv_energy: f64,
     total_length: f64,
     jump_magnitudes: &mut [f64],
+    feature_share: f64,
 ) -> Estimate {
     let (median_jump, tail_fraction) = jump_statistics(jump_magnitudes);
     let x = if tv_energy > 0.0 {
@@ -127,19 +153,70 @@ pub fn estimate(
     } else {
         f64::INFINITY
     };
-    let (alpha, r) = default_parameters(x);
+    let mean_jump = if total_length > 0.0 {
+        tv_energy / total_length
+    } else {
+        0.0
+    };
+    let impulsive = median_jump > 0.0 && mean_jump / median_jump > IMPULSIVE_RATIO
+        || median_jump == 0.0 && mean_jump > 0.0;
+    let (alpha, r) = default_parameters(x, mean_jump, impulsive, feature_share);
     Estimate {
         x,
         tv_energy,
         n_edges,
-        mean_jump: if total_length > 0.0 {
-            tv_energy / total_length
-        } else {
-            0.0
-        },
+        mean_jump,
         median_jump,
         tail_fraction,
+        feature_share,
+        impulsive,
         alpha,
         r,
     }
+}
+
+/// Share of jump edges whose jump still exceeds `threshold` after `passes` rounds of
+/// averaging each face normal with its neighbours' (area-weighted, renormalised). Averaging
+/// removes most of the noise and keeps creases: a cheap sign of a piecewise-flat (CAD-like)
+/// surface. Linear in the mesh size.
+pub fn smoothed_jump_share(
+    topo: &crate::topology::Topology,
+    areas: &[f64],
+    normals: &[V3],
+    passes: usize,
+    threshold: f64,
+) -> f64 {
+    use rayon::prelude::*;
+    let mut n = normals.to_vec();
+    for _ in 0..passes {
+        n = (0..topo.n_faces)
+            .into_par_iter()
+            .map(|f| {
+                let mut acc = [n[f][0] * areas[f], n[f][1] * areas[f], n[f][2] * areas[f]];
+                for &j in topo.jumps_of_face(f) {
+                    let e = &topo.jump_edges[j as usize];
+                    let (g, s) = if e.faces[0] as usize == f {
+                        (e.faces[1] as usize, e.sign)
+                    } else {
+                        (e.faces[0] as usize, e.sign)
+                    };
+                    for c in 0..3 {
+                        acc[c] += s * areas[g] * n[g][c];
+                    }
+                }
+                let l = crate::operators::norm(acc);
+                if l > 0.0 {
+                    [acc[0] / l, acc[1] / l, acc[2] / l]
+                } else {
+                    [0.0; 3]
+                }
+            })
+            .collect();
+    }
+    let jumps = crate::operators::jump(topo, &n);
+    let count = jumps
+        .iter()
+        .filter(|j| crate::operators::norm(**j) > threshold)
+        .count();
+    count as f64 / jumps.len().max(1) as f64
 }

@@ -85,6 +85,7 @@ fn missing_file() {
     assert!(msg.contains(&path.display().to_string()));
     assert!(msg.contains("cannot open for reading"));
     assert!(msg.contains("No such file"));
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -96,6 +97,7 @@ fn unreadable_file_a_directory() {
     eprintln!("directory: {msg}");
     assert!(msg.contains(&path.display().to_string()));
     assert!(msg.contains("is a directory"));
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -423,7 +425,7 @@ fn faces_with_fewer_than_three_vertices() {
     read_err(
         "two.off",
         format!("{TRI_OFF_HEADER}0 0 0\n1 0 0\n0 1 0\n2 0 1\n").as_bytes(),
-        &["line 6", "face 0", "face has 2 vertices"],
+        &["line 6", "face 0", "has 2 vertices"],
     );
     let s = PLY_HEAD.to_string() + "0 0 0\n1 0 0\n0 1 0\n2 0 1\n";
     read_err(

@@ -255,7 +255,7 @@ pub(super) fn read<R: BufRead>(reader: R, path: &Path, byte_len: u64) -> Result<
         })?;
         if k < 3 {
             return Err(e(format!(
-                "face has {k} vert{} (at least 3 are needed)",
+                "has {k} vert{} (at least 3 are needed)",
                 if k == 1 { "ex" } else { "ices" }
             )));
         }

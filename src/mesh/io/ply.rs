@@ -338,7 +338,7 @@ impl<R: Read> Source for BinarySource<'_, R> {
         if extra > 0 {
             return Err(Error::parse(
                 self.path,
-                Some(format!("byte {}", self.offset)),
+                Some(format!("byte {} after the header", self.offset)),
                 format!(
                     "{}{extra} byte{} of data after the last element the header declares (is a header count too small?)",
                     if extra >= 1 << 20 { "at least " } else { "" },
