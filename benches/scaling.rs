@@ -375,28 +375,50 @@ fn time_at(cases: &[&ScalingCase], faces: f64) -> Option<(f64, String)> {
 
 fn goals(cases: &[ScalingCase]) -> Vec<GoalCheck> {
     let mut out = Vec::new();
-    // Linear growth: exponent of total time between consecutive sizes, per series.
+    // Linear growth, judged on the default CPU path (cpu/cg): the exponent k of t ∝ F^k
+    // between consecutive sizes, for the total time and for the ALM time per iteration (the
+    // iteration count depends on the input, so the total alone can hide superlinear work).
+    // Per CG iteration and the other series' totals are listed for information.
+    let exponent = |a: &ScalingCase, b: &ScalingCase, f: &dyn Fn(&ScalingCase) -> f64| {
+        (f(b) / f(a)).ln() / (b.faces as f64 / a.faces as f64).ln()
+    };
+    let total = |c: &ScalingCase| c.total_seconds;
+    let per_alm = |c: &ScalingCase| c.filter_seconds / c.iterations.max(1) as f64;
+    let per_cg = |c: &ScalingCase| c.filter_seconds / c.cg_iterations.max(1) as f64;
     let mut series: Vec<String> = Vec::new();
     for c in cases {
         if !series.contains(&c.series()) {
             series.push(c.series());
         }
     }
-    let mut exps = Vec::new();
+    let mut judged = Vec::new();
     let mut detail = Vec::new();
     for s in &series {
         let mut cs: Vec<&ScalingCase> = cases.iter().filter(|c| &c.series() == s).collect();
         cs.sort_by_key(|c| c.faces);
         for w in cs.windows(2) {
-            let e = (w[1].total_seconds / w[0].total_seconds).ln()
-                / (w[1].faces as f64 / w[0].faces as f64).ln();
-            exps.push(e);
-            detail.push(format!("{s} {}→{}: t ∝ F^{e:.2}", w[0].faces, w[1].faces));
+            let (a, b) = (w[0], w[1]);
+            let et = exponent(a, b, &total);
+            if s == "cpu/cg" {
+                let ea = exponent(a, b, &per_alm);
+                judged.extend([et, ea]);
+                let ec = if a.cg_iterations > 0 && b.cg_iterations > 0 {
+                    format!(", per CG iteration F^{:.2}", exponent(a, b, &per_cg))
+                } else {
+                    String::new()
+                };
+                detail.push(format!(
+                    "{s} {}→{}: total F^{et:.2}, ALM per iteration F^{ea:.2}{ec}",
+                    a.faces, b.faces
+                ));
+            } else {
+                detail.push(format!("({s} {}→{}: total F^{et:.2})", a.faces, b.faces));
+            }
         }
     }
     out.push(GoalCheck {
-        goal: "linear growth of total time with faces (exponent ≤ 1.2 between sizes)".into(),
-        met: (!exps.is_empty()).then(|| exps.iter().all(|&e| e <= 1.2)),
+        goal: "linear growth: cpu/cg total time and ALM time per iteration grow at most as F^1.2 between sizes".into(),
+        met: (!judged.is_empty()).then(|| judged.iter().all(|&e| e <= 1.2)),
         detail: if detail.is_empty() {
             "needs two sizes".into()
         } else {

@@ -116,13 +116,27 @@ pub const FEATURE_THRESHOLD: f64 = 0.3;
 /// all 18 Gaussian inputs of `../shared/data`, impulsive noise ≥ 2.15).
 const IMPULSIVE_RATIO: f64 = 1.8;
 
+/// Range of x over which the printed cubics (16), (17) are used; outside it they turn over
+/// (both go negative near x = 5000), so α is extended in proportion to x and r held.
+const X_FIT_MIN: f64 = 350.0;
+const X_FIT_MAX: f64 = 2500.0;
+
+/// α of eq. (16), extended in proportion to x beyond [`X_FIT_MAX`].
+fn alpha_fitted(x: f64) -> f64 {
+    if x > X_FIT_MAX {
+        alpha_eq16(X_FIT_MAX) * x / X_FIT_MAX
+    } else {
+        alpha_eq16(x)
+    }
+}
+
 /// The default rule (see README "Parameters" for the measurements behind each constant):
-/// - α = 1.5 x for Gaussian noise (the oracle's α / x was 1.3–1.6 on fandisk and bunny,
-///   against 0.8–1.2 from eq. 16 below x = 350), 0.7 x for impulsive noise;
-/// - r = 0.05 on smooth shapes, rising to `0.075 / ν²` (ν the mean jump, clamped to
-///   [0.2, 1.3]) on piecewise-flat ones, blended by [`smoothed_jump_share`] between 1.5% and
-///   3%. Large r keeps creases and staircases smooth surfaces (Sec. 5.1); the oracle's r was
-///   ≈ 0.05 on bunny and 0.4–1.5 on fandisk.
+/// - α = max(eq. 16, 1.5 x) for Gaussian noise: the oracle's α / x was 1.3–1.6 on fandisk
+///   (where eq. 16 gives 0.8–1.2 x) and matched eq. 16 on bunny; 0.7 x for impulsive noise;
+/// - r on smooth shapes: the x ≥ 350 branch of eq. (17) at max(x, 350); on piecewise-flat
+///   shapes `0.075 / ν²` (ν the mean jump, clamped to [0.2, 1.3]); blended by
+///   [`smoothed_jump_share`] between 1.5% and 3%. Large r keeps creases and staircases
+///   smooth surfaces (Sec. 5.1): the oracle's r was ≈ 0.05–0.08 on bunny, 0.4–1.5 on fandisk.
 pub fn default_parameters(
     x: f64,
     mean_jump: f64,
@@ -130,12 +144,17 @@ pub fn default_parameters(
     feature_share: f64,
 ) -> (f64, f64) {
     let x = if x.is_finite() { x } else { 1e6 };
-    let alpha = if impulsive { 0.7 * x } else { 1.5 * x };
+    let alpha = if impulsive {
+        0.7 * x
+    } else {
+        alpha_fitted(x).max(1.5 * x)
+    };
     let nu = mean_jump.max(1e-3);
     let r_cad = (0.075 / (nu * nu)).clamp(0.2, 1.3);
+    let r_smooth = r_eq17_upper(x.clamp(X_FIT_MIN, X_FIT_MAX)).max(0.02);
     let t = ((feature_share - 0.015) / 0.015).clamp(0.0, 1.0);
     let blend = t * t * (3.0 - 2.0 * t);
-    let r = 0.05 + (r_cad - 0.05) * blend;
+    let r = r_smooth + (r_cad - r_smooth) * blend;
     (alpha.max(1.0), r)
 }
 

@@ -682,21 +682,19 @@ pub fn run(args: Args) -> Result<()> {
             ));
         }
     }
-    let bench_path = match &args.bench {
-        Some(p) if !p.is_file() => {
-            return Err(Error::io(
-                p,
-                std::io::Error::new(std::io::ErrorKind::NotFound, "benchmark JSON not found"),
-            ));
-        }
-        Some(p) => Some(p.clone()),
-        None => {
-            Some(args.out.join("..").join("bench").join("scaling.json")).filter(|p| p.is_file())
-        }
-    };
+    if let Some(p) = args.bench.as_ref().filter(|p| !p.is_file()) {
+        return Err(Error::io(
+            p,
+            std::io::Error::new(std::io::ErrorKind::NotFound, "benchmark JSON not found"),
+        ));
+    }
     let exe = std::env::current_exe().map_err(|e| Error::io("current executable", e))?;
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
     let tmp = TempDir::new()?;
+    // Looked up once OUT exists, so that OUT/.. resolves.
+    let bench_path = args.bench.clone().or_else(|| {
+        Some(args.out.join("..").join("bench").join("scaling.json")).filter(|p| p.is_file())
+    });
 
     let mut clean_cache: HashMap<String, Mesh> = HashMap::new();
     let mut results = Vec::with_capacity(entries.len());

@@ -7,7 +7,7 @@
 mod attributes;
 pub mod io;
 
-pub use attributes::Attributes;
+pub use attributes::{Attributes, CornerTexcoords};
 
 /// A triangle mesh. Vertex `i` is `positions[i]`; faces index into it, counter-clockwise
 /// seen from outside (the OBJ/OFF/PLY convention).
