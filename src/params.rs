@@ -131,7 +131,7 @@ fn alpha_fitted(x: f64) -> f64 {
 }
 
 /// The default rule (see README "Parameters" for the measurements behind each constant):
-/// - α = max(eq. 16, 1.5 x) for Gaussian noise: the oracle's α / x was 1.3–1.6 on fandisk
+/// - α = max(eq. 16, 1.25 x) for Gaussian noise: the oracle's α / x was 1.3–1.6 on fandisk and 1.0 on a generated cube
 ///   (where eq. 16 gives 0.8–1.2 x) and matched eq. 16 on bunny; 0.7 x for impulsive noise;
 /// - r on smooth shapes: the x ≥ 350 branch of eq. (17) at max(x, 350); on piecewise-flat
 ///   shapes `0.075 / ν²` (ν the mean jump, clamped to [0.2, 1.3]); blended by
@@ -147,7 +147,7 @@ pub fn default_parameters(
     let alpha = if impulsive {
         0.7 * x
     } else {
-        alpha_fitted(x).max(1.5 * x)
+        alpha_fitted(x).max(1.25 * x)
     };
     let nu = mean_jump.max(1e-3);
     let r_cad = (0.075 / (nu * nu)).clamp(0.2, 1.3);
