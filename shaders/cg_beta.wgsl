@@ -1,8 +1,6 @@
 // End of a CG iteration (one invocation): β_c = (r·z)_new / (r·z)_old for every live
 // channel, counts the iteration, then applies the stopping test on the new r·r for the next
 // iteration (solver::CgSolver). Once `go` is 0 nothing changes any more.
-@group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read_write> steer: Steer;
 
 @compute @workgroup_size(1)
 fn cg_beta_main() {

@@ -1,8 +1,4 @@
 // The CG direction update with per-channel β_c from the Steer buffer: p ← z + β_c p.
-@group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> steer: Steer;
-@group(0) @binding(2) var<storage, read> z: array<vec4<f32>>;
-@group(0) @binding(3) var<storage, read_write> p: array<vec4<f32>>;
 
 @compute @workgroup_size(64)
 fn cg_direction_main(
@@ -14,5 +10,5 @@ fn cg_direction_main(
     if (i >= params.n_faces) {
         return;
     }
-    p[i] = vec4<f32>(z[i].xyz + steer.beta.xyz * p[i].xyz, 0.0);
+    p_put(i, vec4<f32>(z_at(i).xyz + steer.beta.xyz * p_at(i).xyz, 0.0));
 }

@@ -1,9 +1,5 @@
 // The initial CG residual r = b − A x (with q = A x from spmv.wgsl), per channel.
 // The warm start x is the previous N (solver::CgSolver::solve).
-@group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> b: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read> q: array<vec4<f32>>;
-@group(0) @binding(3) var<storage, read_write> r: array<vec4<f32>>;
 
 @compute @workgroup_size(64)
 fn cg_residual_main(
@@ -15,5 +11,5 @@ fn cg_residual_main(
     if (i >= params.n_faces) {
         return;
     }
-    r[i] = vec4<f32>(b[i].xyz - q[i].xyz, 0.0);
+    r_put(i, vec4<f32>(b_at(i).xyz - q_at(i).xyz, 0.0));
 }

@@ -1,8 +1,6 @@
 // Starts a CG solve (one invocation): takes r·z, r·r and b·b of the warm start from
 // Steer.sums (reduce_final.wgsl), marks every channel live, then applies the stopping test
 // once, as solver::CgSolver does at the top of its loop.
-@group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read_write> steer: Steer;
 
 @compute @workgroup_size(1)
 fn cg_start_main() {

@@ -1,8 +1,6 @@
 // The per-channel CG step length (one invocation): α_c = (r·z)_c / (p·Ap)_c for every
 // live channel of a running solve, 0 otherwise (solver::CgSolver's `step`). Computed on
 // the GPU so that no readback sits between the dot product and the update.
-@group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read_write> steer: Steer;
 
 @compute @workgroup_size(1)
 fn cg_step_main() {

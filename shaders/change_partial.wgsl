@@ -2,11 +2,6 @@
 // (Algorithm 1, step 5; operators::dist2_v): per-workgroup partial sums, per channel, into
 // partials[g]; reduce_final.wgsl (pairs = 1) sums them into Steer.sums[SLOT_CHANGE].
 // On the first iteration the host clears N_prev, giving ‖N^0‖²_V (N^{-1} = 0).
-@group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> areas: array<f32>;
-@group(0) @binding(2) var<storage, read> normals: array<vec4<f32>>;
-@group(0) @binding(3) var<storage, read> normals_prev: array<vec4<f32>>;
-@group(0) @binding(4) var<storage, read_write> partials: array<vec4<f32>>;
 
 var<workgroup> sum0: array<vec4<f32>, 64>;
 
@@ -19,8 +14,8 @@ fn change_partial_main(
     let i = flat_index(wg, nwg, lid);
     var s = vec4<f32>(0.0);
     if (i < params.n_faces) {
-        let d = normals[i] - normals_prev[i];
-        s = areas[i] * d * d;
+        let d = normals_at(i) - normals_prev_at(i);
+        s = areas_at(i) * d * d;
     }
     sum0[lid] = s;
     workgroupBarrier();
@@ -31,6 +26,6 @@ fn change_partial_main(
         workgroupBarrier();
     }
     if (lid == 0u) {
-        partials[flat_group(wg, nwg)] = sum0[0];
+        partials_put(flat_group(wg, nwg), sum0[0]);
     }
 }

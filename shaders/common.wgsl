@@ -3,6 +3,13 @@
 // binding table `src/gpu/kernels.rs::KERNELS`, so the kernels use these names without
 // declaring them.
 //
+// Bindings are not declared in the kernel files either: the loader generates them from the
+// table, after this file. A kernel reaches an array binding `x` only through `x_at(i)` (and
+// `x_put(i, v)` when it is read_write), so that an array larger than the device's
+// storage-binding limit can be split over several bindings (`x_0`, `x_1`, …, windows of one
+// buffer) without changing the kernel; struct bindings (`params`, `reduce`, `steer`) are
+// used by name.
+//
 // KEEP IN SYNC with the #[repr(C)] twins in src/gpu/layout.rs (same fields, same order;
 // tests/shaders_validate.rs compares the sizes that naga computes with the Rust sizes).
 

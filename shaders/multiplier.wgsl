@@ -1,9 +1,5 @@
 // The multiplier update of Algorithm 1: λ ← λ + r (p − D N).
 // Mirrors filter::update_multiplier. One invocation per jump edge.
-@group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> jumps: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read> p: array<vec4<f32>>;
-@group(0) @binding(3) var<storage, read_write> lambda: array<vec4<f32>>;
 
 @compute @workgroup_size(64)
 fn multiplier_main(
@@ -15,6 +11,6 @@ fn multiplier_main(
     if (e >= params.n_jumps) {
         return;
     }
-    let l = lambda[e].xyz + params.r * (p[e].xyz - jumps[e].xyz);
-    lambda[e] = vec4<f32>(l, 0.0);
+    let l = lambda_at(e).xyz + params.r * (p_at(e).xyz - jumps_at(e).xyz);
+    lambda_put(e, vec4<f32>(l, 0.0));
 }

@@ -2,10 +2,6 @@
 // one workgroup of WG_FINAL invocations sums the `params.face_groups` partial sums of each
 // pair and writes them to Steer.sums[reduce.slot] (and [slot + 1]). Each invocation loops
 // over face_groups / WG_FINAL partials, far below lavapipe's 65,535-iteration cap.
-@group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<uniform> reduce: Reduce;
-@group(0) @binding(2) var<storage, read> partials: array<vec4<f32>>;
-@group(0) @binding(3) var<storage, read_write> steer: Steer;
 
 var<workgroup> sum0: array<vec4<f32>, 256>;
 var<workgroup> sum1: array<vec4<f32>, 256>;
@@ -16,9 +12,9 @@ fn reduce_final_main(@builtin(local_invocation_index) lid: u32) {
     var s0 = vec4<f32>(0.0);
     var s1 = vec4<f32>(0.0);
     for (var k = lid; k < n; k = k + WG_FINAL) {
-        s0 = s0 + partials[k];
+        s0 = s0 + partials_at(k);
         if (reduce.pairs > 1u) {
-            s1 = s1 + partials[n + k];
+            s1 = s1 + partials_at(n + k);
         }
     }
     sum0[lid] = s0;

@@ -2,13 +2,6 @@
 // `reduce.pairs` is 2, c_i * d_i) over its WG faces by a tree in workgroup memory and writes
 // one partial sum per pair: partials[g] and partials[face_groups + g]. reduce_final.wgsl
 // sums the partials. Mirrors the `dot3` of solver.rs (in f32, summed as a tree).
-@group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<uniform> reduce: Reduce;
-@group(0) @binding(2) var<storage, read> a: array<vec4<f32>>;
-@group(0) @binding(3) var<storage, read> b: array<vec4<f32>>;
-@group(0) @binding(4) var<storage, read> c: array<vec4<f32>>;
-@group(0) @binding(5) var<storage, read> d: array<vec4<f32>>;
-@group(0) @binding(6) var<storage, read_write> partials: array<vec4<f32>>;
 
 var<workgroup> sum0: array<vec4<f32>, 64>;
 var<workgroup> sum1: array<vec4<f32>, 64>;
@@ -23,9 +16,9 @@ fn reduce_partial_main(
     var s0 = vec4<f32>(0.0);
     var s1 = vec4<f32>(0.0);
     if (i < params.n_faces) {
-        s0 = a[i] * b[i];
+        s0 = a_at(i) * b_at(i);
         if (reduce.pairs > 1u) {
-            s1 = c[i] * d[i];
+            s1 = c_at(i) * d_at(i);
         }
     }
     sum0[lid] = s0;
@@ -40,7 +33,7 @@ fn reduce_partial_main(
     }
     if (lid == 0u) {
         let g = flat_group(wg, nwg);
-        partials[g] = sum0[0];
-        partials[params.face_groups + g] = sum1[0];
+        partials_put(g, sum0[0]);
+        partials_put(params.face_groups + g, sum1[0]);
     }
 }

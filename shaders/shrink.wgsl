@@ -1,10 +1,5 @@
 // The p-subproblem (eq. 15), edge by edge: with v = [N]_e − λ_e / r,
 // p_e = (1 − w_e / (r ‖v‖)) v if ‖v‖ > w_e / r, else 0. Mirrors filter::shrink.
-@group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> jumps: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read> lambda: array<vec4<f32>>;
-@group(0) @binding(3) var<storage, read> weights: array<f32>;
-@group(0) @binding(4) var<storage, read_write> p: array<vec4<f32>>;
 
 @compute @workgroup_size(64)
 fn shrink_main(
@@ -16,12 +11,12 @@ fn shrink_main(
     if (e >= params.n_jumps) {
         return;
     }
-    let v = jumps[e].xyz - lambda[e].xyz / params.r;
+    let v = jumps_at(e).xyz - lambda_at(e).xyz / params.r;
     let nv = length(v);
-    let t = weights[e] / params.r;
+    let t = weights_at(e) / params.r;
     var out = vec3<f32>(0.0);
     if (nv > t) {
         out = (1.0 - t / nv) * v;
     }
-    p[e] = vec4<f32>(out, 0.0);
+    p_put(e, vec4<f32>(out, 0.0));
 }

@@ -3,13 +3,6 @@
 //     v_i ← v_i + (1/|F_i|) Σ_{f ∈ F_i} n_f (n_f · (c_f − v_i)).
 // A vertex without faces keeps its position. Reads `positions`, writes `positions_out`
 // (the host ping-pongs the two buffers).
-@group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> vertex_face_offsets: array<u32>;
-@group(0) @binding(2) var<storage, read> vertex_faces: array<u32>;
-@group(0) @binding(3) var<storage, read> normals: array<vec4<f32>>;
-@group(0) @binding(4) var<storage, read> centroids: array<vec4<f32>>;
-@group(0) @binding(5) var<storage, read> positions: array<vec4<f32>>;
-@group(0) @binding(6) var<storage, read_write> positions_out: array<vec4<f32>>;
 
 @compute @workgroup_size(64)
 fn vertex_update_main(
@@ -21,19 +14,19 @@ fn vertex_update_main(
     if (i >= params.n_vertices) {
         return;
     }
-    let v = positions[i].xyz;
-    let start = vertex_face_offsets[i];
-    let end = vertex_face_offsets[i + 1u];
+    let v = positions_at(i).xyz;
+    let start = vertex_face_offsets_at(i);
+    let end = vertex_face_offsets_at(i + 1u);
     if (end == start) {
-        positions_out[i] = vec4<f32>(v, 0.0);
+        positions_out_put(i, vec4<f32>(v, 0.0));
         return;
     }
     var acc = vec3<f32>(0.0);
     for (var k = start; k < end; k = k + 1u) {
-        let f = vertex_faces[k];
-        let n = normals[f].xyz;
-        acc = acc + n * dot(n, centroids[f].xyz - v);
+        let f = vertex_faces_at(k);
+        let n = normals_at(f).xyz;
+        acc = acc + n * dot(n, centroids_at(f).xyz - v);
     }
     let inv = 1.0 / f32(end - start);
-    positions_out[i] = vec4<f32>(v + inv * acc, 0.0);
+    positions_out_put(i, vec4<f32>(v + inv * acc, 0.0));
 }

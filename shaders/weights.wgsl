@@ -1,8 +1,5 @@
 // The weights of eq. (9) from the current jumps: w_e = exp(−‖[N]_e‖⁴).
 // Mirrors filter::weights. One invocation per jump edge.
-@group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> jumps: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read_write> weights: array<f32>;
 
 @compute @workgroup_size(64)
 fn weights_main(
@@ -14,7 +11,7 @@ fn weights_main(
     if (e >= params.n_jumps) {
         return;
     }
-    let j = jumps[e].xyz;
+    let j = jumps_at(e).xyz;
     let n2 = dot(j, j);
-    weights[e] = exp(-(n2 * n2));
+    weights_put(e, exp(-(n2 * n2)));
 }

@@ -131,12 +131,14 @@ fn alpha_fitted(x: f64) -> f64 {
 }
 
 /// The default rule (see README "Parameters" for the measurements behind each constant):
-/// - α = max(eq. 16, 1.25 x) for Gaussian noise: the oracle's α / x was 1.3–1.6 on fandisk and 1.0 on a generated cube
-///   (where eq. 16 gives 0.8–1.2 x) and matched eq. 16 on bunny; 0.7 x for impulsive noise;
-/// - r on smooth shapes: the x ≥ 350 branch of eq. (17) at max(x, 350); on piecewise-flat
-///   shapes `0.075 / ν²` (ν the mean jump, clamped to [0.2, 1.3]); blended by
-///   [`smoothed_jump_share`] between 1.5% and 3%. Large r keeps creases and staircases
-///   smooth surfaces (Sec. 5.1): the oracle's r was ≈ 0.05–0.08 on bunny, 0.4–1.5 on fandisk.
+/// - α = max(eq. 16, c x) for Gaussian noise, c = 1.5 on smooth shapes and 1.25 on
+///   piecewise-flat ones (the oracle's α / x was 1.6 on bunny, 1.3–1.6 on fandisk and 1.0 on
+///   a generated cube; eq. 16 gives 0.8–1.2 x below x = 350); 0.7 x for impulsive noise;
+/// - r on smooth shapes: 0.05 below x = 350, the x ≥ 350 branch of eq. (17) from x = 500,
+///   a linear blend between; on piecewise-flat shapes `0.075 / ν²` (ν the mean jump,
+///   clamped to [0.2, 1.3]); smooth and flat blended by [`smoothed_jump_share`] between 1.5%
+///   and 3%. Large r keeps creases and staircases smooth surfaces (Sec. 5.1): the oracle's r
+///   was ≈ 0.05–0.08 on bunny, 0.4–1.5 on fandisk.
 pub fn default_parameters(
     x: f64,
     mean_jump: f64,
@@ -144,19 +146,31 @@ pub fn default_parameters(
     feature_share: f64,
 ) -> (f64, f64) {
     let x = if x.is_finite() { x } else { 1e6 };
+    // How piecewise-flat the shape looks: 0 smooth, 1 CAD-like.
+    let t = ((feature_share - 0.015) / 0.015).clamp(0.0, 1.0);
+    let flat = t * t * (3.0 - 2.0 * t);
     let alpha = if impulsive {
         0.7 * x
     } else {
-        alpha_fitted(x).max(1.25 * x)
+        alpha_fitted(x).max((1.5 - 0.25 * flat) * x)
     };
     let nu = mean_jump.max(1e-3);
     let r_cad = (0.075 / (nu * nu)).clamp(0.2, 1.3);
-    let r_smooth = r_eq17_upper(x.clamp(X_FIT_MIN, X_FIT_MAX)).max(0.02);
-    let t = ((feature_share - 0.015) / 0.015).clamp(0.0, 1.0);
-    let blend = t * t * (3.0 - 2.0 * t);
-    let r = r_smooth + (r_cad - r_smooth) * blend;
+    // Smooth shapes: eq. (17) where it was fitted (x ≥ 500), 0.05 below 350 (bunny's oracle
+    // r was 0.03–0.08 there), a linear blend between; impulsive noise always 0.05.
+    let r_smooth = if impulsive {
+        R_SMOOTH_LOW
+    } else {
+        let w = ((x - X_FIT_MIN) / 150.0).clamp(0.0, 1.0);
+        R_SMOOTH_LOW
+            + (r_eq17_upper(x.clamp(X_FIT_MIN, X_FIT_MAX)).max(R_SMOOTH_LOW) - R_SMOOTH_LOW) * w
+    };
+    let r = r_smooth + (r_cad - r_smooth) * flat;
     (alpha.max(1.0), r)
 }
+
+/// r on smooth shapes below the fitted range of eq. (17), and for impulsive noise.
+const R_SMOOTH_LOW: f64 = 0.05;
 
 /// Estimates α and r from the noisy normals' statistics.
 pub fn estimate(

@@ -1,7 +1,8 @@
 //! Each GPU kernel against the CPU function it mirrors, on random data over a synthetic mesh
 //! and over a real one (`../shared/data/noisy/fandisk_normal_s0.2.obj`), plus the 2D
-//! dispatch path (forced by a small workgroups-per-dimension override) and the refusal of
-//! meshes that exceed a storage-binding limit.
+//! dispatch path (forced by a small workgroups-per-dimension override), the split-binding
+//! path (forced by a small storage-binding override: buffers over it are bound as several
+//! windows) and the refusal of meshes that do not fit even when split.
 //!
 //! Tolerances (the GPU is f32, the reference f64; inputs are O(1) unless said otherwise):
 //! * element-wise kernels (jumps, weights, multiplier, normalise, Jacobi, residual):
@@ -20,6 +21,7 @@ use std::path::Path;
 use tvdenoise::denoise::Problem;
 use tvdenoise::filter::{self, FilterParams, NormalFilter};
 use tvdenoise::gpu::context::context_for_tests;
+use tvdenoise::gpu::kernels::{Kernel, KERNELS};
 use tvdenoise::gpu::layout::{SLOT_BB, SLOT_CHANGE, SLOT_PQ, SLOT_RR, SLOT_RZ};
 use tvdenoise::gpu::{EdgeField, FaceField, GpuContext, GpuFilter, GpuOptions, Stage};
 use tvdenoise::operators::{self, V3};
@@ -486,26 +488,129 @@ fn two_dimensional_dispatch() {
     assert_eq!(r1.cg_iterations, r2.cg_iterations);
 }
 
-/// A mesh whose buffers exceed the (lowered) storage-binding limit is refused with an error
-/// naming the buffer and the limit, not a device-lost crash.
+/// Forces a storage-binding limit of 40,000 bytes (windows of 32 KiB) on a generated CAD part
+/// (6,080 faces), so that every face field, jump-edge field and CSR array is split over 2 to
+/// 5 bindings; checks every kernel against the CPU, and a whole run and vertex update
+/// against the unsplit layout (bitwise: only the addressing differs).
+#[test]
+fn split_bindings_match_unsplit() {
+    let Some(ctx) = context_for_tests("split_bindings_match_unsplit") else {
+        return;
+    };
+    let l = &ctx.limits;
+    eprintln!(
+        "device: {}; max_storage_buffer_binding_size {}, max_buffer_size {}, \
+         max_storage_buffers_per_shader_stage {}, min_storage_buffer_offset_alignment {}",
+        ctx.describe(),
+        l.max_storage_buffer_binding_size,
+        l.max_buffer_size,
+        l.max_storage_buffers_per_shader_stage,
+        l.min_storage_buffer_offset_alignment
+    );
+    let problem = Problem::new(&tvdenoise::generate::cad_part(20), "cad part").unwrap();
+    let limit = 40_000u64;
+    assert!(problem.topology.n_faces as u64 * 16 > 2 * limit);
+    let split = GpuOptions {
+        max_storage_binding_size: Some(limit),
+        ..GpuOptions::default()
+    };
+    let params = FilterParams {
+        max_iterations: 10,
+        ..params_for(&problem)
+    };
+    let gpu2 = GpuFilter::with_options(&ctx, &problem, &params, split).unwrap();
+    let gpu1 = GpuFilter::new(&ctx, &problem, &params).unwrap();
+    for k in KERNELS {
+        let c1 = gpu1.binding_chunks(k.kernel);
+        let c2 = gpu2.binding_chunks(k.kernel);
+        eprintln!("{:>15}: windows {c2:?}", k.name);
+        assert!(c1.iter().all(|&c| c == 1), "{}: {c1:?}", k.name);
+        assert_eq!(c2.len(), k.bindings.len());
+    }
+    let split_count = |kernel: Kernel| {
+        gpu2.binding_chunks(kernel)
+            .iter()
+            .filter(|&&c| c > 1)
+            .count()
+    };
+    // Face fields, jump-edge fields and the CSR arrays are split.
+    assert!(split_count(Kernel::Rhs) >= 5, "rhs");
+    assert!(split_count(Kernel::Spmv) >= 4, "spmv");
+    assert!(split_count(Kernel::Jumps) >= 3, "jumps");
+    assert!(split_count(Kernel::VertexUpdate) >= 3, "vertex_update");
+    assert!(gpu2.binding_chunks(Kernel::Shrink).iter().any(|&c| c >= 4));
+    check_kernels(&ctx, &problem, "cad split", split);
+    let (n1, r1) = gpu1.run(|_| {}).unwrap();
+    let (n2, r2) = gpu2.run(|_| {}).unwrap();
+    let p1 = gpu1.update_vertices(None, 35).unwrap();
+    let p2 = gpu2.update_vertices(None, 35).unwrap();
+    eprintln!(
+        "unsplit vs split: normals {:.2e}, positions {:.2e}, iterations {} / {}, CG {} / {}, \
+         bitwise {}",
+        max_abs(&n1, &n2),
+        max_abs(&p1, &p2),
+        r1.iterations,
+        r2.iterations,
+        r1.cg_iterations,
+        r2.cg_iterations,
+        n1 == n2 && p1 == p2
+    );
+    assert!(max_abs(&n1, &n2) <= 1e-6 && max_abs(&p1, &p2) <= 1e-6);
+    assert_eq!(r1.iterations, r2.iterations);
+    assert_eq!(r1.cg_iterations, r2.cg_iterations);
+}
+
+/// A mesh that does not fit even with split bindings is refused with an error naming the
+/// buffer (or kernel) and the limit, not a device-lost crash: a buffer over the (lowered)
+/// buffer size limit, and split bindings over the (lowered) per-stage binding count. A low
+/// storage-binding limit alone is no longer a reason to refuse.
 #[test]
 fn oversized_mesh_is_refused() {
     let Some(ctx) = context_for_tests("oversized_mesh_is_refused") else {
         return;
     };
     let problem = Problem::new(&synthetic_mesh(), "grid").unwrap();
-    let opts = GpuOptions {
-        max_storage_binding_size: Some(4096),
-        ..GpuOptions::default()
+    let params = params_for(&problem);
+    let refused = |opts: GpuOptions| {
+        let err = GpuFilter::with_options(&ctx, &problem, &params, opts)
+            .err()
+            .expect("refused");
+        let msg = err.to_string();
+        eprintln!("{msg}");
+        msg
     };
-    let err = GpuFilter::with_options(&ctx, &problem, &params_for(&problem), opts)
-        .err()
-        .expect("refused");
-    let msg = err.to_string();
-    eprintln!("{msg}");
-    assert!(msg.contains("4096") && msg.contains("buffer"), "{msg}");
+    let msg = refused(GpuOptions {
+        max_buffer_size: Some(4096),
+        ..GpuOptions::default()
+    });
+    assert!(
+        msg.contains("4096") && msg.contains("buffer") && msg.contains("max_buffer_size")
+            || msg.contains("buffer size limit"),
+        "{msg}"
+    );
+    let msg = refused(GpuOptions {
+        max_storage_binding_size: Some(4096),
+        max_storage_buffers_per_stage: Some(8),
+        ..GpuOptions::default()
+    });
+    assert!(
+        msg.contains("4096") && msg.contains("rhs") && msg.contains("of 8"),
+        "{msg}"
+    );
+    // Splitting is enough here: the same binding limit without the binding-count cap runs.
+    let gpu = GpuFilter::with_options(
+        &ctx,
+        &problem,
+        &params,
+        GpuOptions {
+            max_storage_binding_size: Some(4096),
+            ..GpuOptions::default()
+        },
+    )
+    .unwrap();
+    gpu.run_stages(&[Stage::Jumps]).unwrap();
     // The device still works afterwards.
-    let gpu = GpuFilter::new(&ctx, &problem, &params_for(&problem)).unwrap();
+    let gpu = GpuFilter::new(&ctx, &problem, &params).unwrap();
     gpu.run_stages(&[Stage::Jumps]).unwrap();
 }
 

@@ -1,10 +1,14 @@
 //! Every WGSL file in `shaders/` parses and validates with naga (no device needed), and the
-//! binding table `tvdenoise::gpu::kernels::KERNELS` agrees with the WGSL declarations:
-//! same files, entry points, binding indices, names and access modes, and the shared structs
-//! have the sizes of their Rust twins in `src/gpu/layout.rs`.
+//! binding table `tvdenoise::gpu::kernels::KERNELS` agrees with the WGSL: same files and
+//! entry points, the kernel files declare no bindings of their own (they are generated from
+//! the table), the generated declarations have the slots, names and access modes that the
+//! host binds (`kernels::slots`), unsplit and with every array binding split into windows —
+//! which also proves that no kernel indexes a binding directly instead of through its
+//! `x_at` / `x_put` accessors — and the shared structs have the sizes of their Rust twins in
+//! `src/gpu/layout.rs`.
 
 use std::path::Path;
-use tvdenoise::gpu::kernels::{compose, Access, KERNELS};
+use tvdenoise::gpu::kernels::{compose, slots, Access, KERNELS};
 use tvdenoise::gpu::layout::{Params, Reduce, Steer};
 
 fn validate(name: &str, source: &str) -> naga::Module {
@@ -35,8 +39,12 @@ fn every_shader_file_validates() {
         let text = std::fs::read_to_string(path).unwrap();
         // Kernel files are compiled with common.wgsl in front; every other file (common.wgsl
         // itself, render.wgsl) stands alone.
-        let source = if KERNELS.iter().any(|k| k.file == name) {
-            compose(&text)
+        let source = if let Some(k) = KERNELS.iter().find(|k| k.file == name) {
+            assert_eq!(
+                text, k.source,
+                "{name}: embedded source differs from the file"
+            );
+            compose(k, &[], 256)
         } else {
             assert!(
                 name == "common.wgsl" || name == "render.wgsl",
@@ -60,41 +68,55 @@ fn binding_table_matches_the_wgsl() {
             "{}: embedded source differs from the file",
             k.file
         );
-        let module = validate(k.file, &compose(k.source));
-        let entries: Vec<_> = module
-            .entry_points
-            .iter()
-            .map(|e| e.name.as_str())
-            .collect();
-        assert_eq!(entries, vec![k.entry], "{}: entry points", k.file);
-        let mut declared: Vec<(u32, String, Access)> = module
-            .global_variables
-            .iter()
-            .filter_map(|(_, g)| {
-                let b = g.binding.as_ref()?;
-                assert_eq!(b.group, 0, "{}: only group 0 is used", k.file);
-                let access = match g.space {
-                    naga::AddressSpace::Uniform => Access::Uniform,
-                    naga::AddressSpace::Storage { access } => {
-                        if access.contains(naga::StorageAccess::STORE) {
-                            Access::ReadWrite
-                        } else {
-                            Access::Read
+        assert!(
+            !k.source.contains("@binding") && !k.source.contains("@group"),
+            "{}: bindings are generated from the table, not declared in the file",
+            k.file
+        );
+        // Unsplit, every array binding in 3 windows, and a mix (2 windows for every other).
+        let n = k.bindings.len();
+        let layouts: [Vec<u32>; 3] = [
+            vec![1; n],
+            vec![3; n],
+            (0..n as u32).map(|i| 1 + i % 2).collect(),
+        ];
+        for chunks in &layouts {
+            let label = format!("{} with windows {chunks:?}", k.file);
+            let module = validate(&label, &compose(k, chunks, 1 << 12));
+            let entries: Vec<_> = module
+                .entry_points
+                .iter()
+                .map(|e| e.name.as_str())
+                .collect();
+            assert_eq!(entries, vec![k.entry], "{label}: entry points");
+            let mut declared: Vec<(u32, String, Access)> = module
+                .global_variables
+                .iter()
+                .filter_map(|(_, g)| {
+                    let b = g.binding.as_ref()?;
+                    assert_eq!(b.group, 0, "{label}: only group 0 is used");
+                    let access = match g.space {
+                        naga::AddressSpace::Uniform => Access::Uniform,
+                        naga::AddressSpace::Storage { access } => {
+                            if access.contains(naga::StorageAccess::STORE) {
+                                Access::ReadWrite
+                            } else {
+                                Access::Read
+                            }
                         }
-                    }
-                    other => panic!("{}: unexpected address space {other:?}", k.file),
-                };
-                Some((b.binding, g.name.clone().unwrap_or_default(), access))
-            })
-            .collect();
-        declared.sort_by_key(|d| d.0);
-        let table: Vec<(u32, String, Access)> = k
-            .bindings
-            .iter()
-            .enumerate()
-            .map(|(i, b)| (i as u32, b.name.to_string(), b.access))
-            .collect();
-        assert_eq!(declared, table, "{}: WGSL bindings vs the table", k.file);
+                        other => panic!("{label}: unexpected address space {other:?}"),
+                    };
+                    Some((b.binding, g.name.clone().unwrap_or_default(), access))
+                })
+                .collect();
+            declared.sort_by_key(|d| d.0);
+            let table: Vec<(u32, String, Access)> = slots(k, chunks)
+                .into_iter()
+                .enumerate()
+                .map(|(i, d)| (i as u32, d.name, k.bindings[d.binding].access))
+                .collect();
+            assert_eq!(declared, table, "{label}: WGSL bindings vs the table");
+        }
     }
 }
 

@@ -641,6 +641,7 @@ fn markdown(rep: &EvalReport, bench_svg: Option<&str>, bench: Option<&ScalingRep
             })
             .collect();
         s.push_str(&markdown_table(&header, &rows));
+        s.push('\n');
         for g in &b.goals {
             let met = match g.met {
                 Some(true) => "met",

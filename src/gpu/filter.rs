@@ -19,15 +19,22 @@
 //! iteration costs one readback.
 //!
 //! # Limits
-//! Every buffer is checked against the device's `max_storage_buffer_binding_size` and
-//! `max_buffer_size` before it is made, and every dispatch against
-//! `max_compute_workgroups_per_dimension` (dispatches spill into a 2D grid; the kernels
-//! compute their element index from `workgroup_id` and `num_workgroups`); what does not fit
-//! is refused with an [`Error::Gpu`] naming the buffer and the limit, instead of a
-//! device-lost crash.
+//! A buffer larger than the device's `max_storage_buffer_binding_size` is bound as several
+//! windows of `chunk_bytes` (the largest power of two within that limit, a multiple of
+//! `min_storage_buffer_offset_alignment`): the kernel's binding is split into that many
+//! bindings (`x_0`, `x_1`, … in the WGSL that [`super::kernels::compose`] generates from the
+//! binding table) and the kernel reaches it through `x_at(i)` / `x_put(i, v)`, which pick the
+//! window from the index. Only the addressing changes, so split and unsplit runs compute the
+//! same values. Buffers themselves are whole (copies, clears, uploads and read-backs do not
+//! see the split). Dispatches larger than `max_compute_workgroups_per_dimension` spill into
+//! a 2D grid (the kernels compute their element index from `workgroup_id` and
+//! `num_workgroups`). What still does not fit — a buffer over `max_buffer_size`, a kernel
+//! whose split bindings exceed `max_storage_buffers_per_shader_stage`, a grid over the 2D
+//! limit — is refused with an [`Error::Gpu`] naming the buffer and the limit, before
+//! anything is dispatched, instead of a device-lost crash.
 
 use super::context::GpuContext;
-use super::kernels::{spec, Access, Grid, Kernel, KERNELS};
+use super::kernels::{slots, spec, Access, Grid, Kernel, KernelSpec, Ty, KERNELS};
 use super::layout::{Params, Reduce, Steer, SLOT_BB, SLOT_CHANGE, SLOT_PQ, SLOT_RZ, WG};
 use crate::denoise::Problem;
 use crate::error::{Error, Result};
@@ -46,8 +53,14 @@ pub struct GpuOptions {
     /// exercise the 2D dispatch path on small meshes.
     pub max_workgroups_per_dim: Option<u32>,
     /// Overrides (lowers) the device's storage-binding size limit in bytes, so that tests can
-    /// exercise the refusal of oversized meshes.
+    /// exercise the split bindings on small meshes.
     pub max_storage_binding_size: Option<u64>,
+    /// Overrides (lowers) the device's buffer size limit in bytes, so that tests can exercise
+    /// the refusal of meshes that do not fit even with split bindings.
+    pub max_buffer_size: Option<u64>,
+    /// Overrides (lowers) the device's storage buffers per shader stage, so that tests can
+    /// exercise the refusal of kernels with too many split bindings.
+    pub max_storage_buffers_per_stage: Option<u32>,
     /// CG iterations recorded per submission after a solve's first batch: the host reads
     /// the stopping flag every this many iterations.
     pub cg_check_every: usize,
@@ -60,6 +73,8 @@ impl Default for GpuOptions {
         GpuOptions {
             max_workgroups_per_dim: None,
             max_storage_binding_size: None,
+            max_buffer_size: None,
+            max_storage_buffers_per_stage: None,
             cg_check_every: 4,
             cg_first_batch: 8,
         }
@@ -252,6 +267,9 @@ pub struct GpuFilter<'a> {
     n_jumps: usize,
     n_vertices: usize,
     buffers: Buffers,
+    split: Split,
+    /// Binding windows per binding of each kernel (see [`Self::binding_chunks`]).
+    chunks: Vec<Vec<u32>>,
     pipelines: Vec<wgpu::ComputePipeline>,
     stages: HashMap<Stage, (Kernel, wgpu::BindGroup, Dims)>,
     normals_in: Vec<V3>,
@@ -317,6 +335,91 @@ struct Maker<'c> {
     device: &'c wgpu::Device,
     limit: u64,
     limit_name: String,
+}
+
+/// How buffers larger than the storage-binding limit are split into binding windows.
+#[derive(Debug, Clone)]
+struct Split {
+    /// The storage-binding limit (bytes) and its name for messages.
+    binding_limit: u64,
+    binding_limit_name: String,
+    /// Bytes per window of a split buffer: the largest power of two ≤ `binding_limit`.
+    chunk_bytes: u64,
+    /// The device's `min_storage_buffer_offset_alignment`.
+    align: u64,
+    /// Storage buffers a kernel may bind, and the name of that limit.
+    max_storage: u32,
+    max_storage_name: String,
+    /// The device's `max_bindings_per_bind_group`.
+    max_bindings: u32,
+}
+
+impl Split {
+    fn new(limits: &wgpu::Limits, opts: &GpuOptions) -> Self {
+        let mut binding_limit = limits.max_storage_buffer_binding_size;
+        let mut binding_limit_name = "max_storage_buffer_binding_size".to_string();
+        if let Some(o) = opts.max_storage_binding_size {
+            if o < binding_limit {
+                binding_limit = o;
+                binding_limit_name = "storage-binding limit (overridden)".into();
+            }
+        }
+        let binding_limit = binding_limit.max(1);
+        let mut max_storage = limits.max_storage_buffers_per_shader_stage;
+        let mut max_storage_name = "max_storage_buffers_per_shader_stage".to_string();
+        if let Some(o) = opts.max_storage_buffers_per_stage {
+            if o < max_storage {
+                max_storage = o;
+                max_storage_name = "storage buffers per shader stage (overridden)".into();
+            }
+        }
+        Split {
+            binding_limit,
+            binding_limit_name,
+            chunk_bytes: 1u64 << (63 - binding_limit.leading_zeros()),
+            align: u64::from(limits.min_storage_buffer_offset_alignment.max(1)),
+            max_storage,
+            max_storage_name,
+            max_bindings: limits.max_bindings_per_bind_group,
+        }
+    }
+
+    /// The number of binding windows of a `size`-byte array buffer (1 when it fits one
+    /// binding), or an error naming `name` when it cannot be split.
+    fn windows(&self, name: &str, size: u64) -> Result<u32> {
+        if size <= self.binding_limit {
+            return Ok(1);
+        }
+        if self.chunk_bytes < self.align.max(16) {
+            return Err(Error::gpu(format!(
+                "this mesh needs a {size}-byte '{name}' buffer, more than the device's {} of {}                  bytes, and that limit is too small to split the buffer into windows aligned to                  {} bytes (min_storage_buffer_offset_alignment); use the CPU backend                  (--backend cpu)",
+                self.binding_limit_name,
+                self.binding_limit,
+                self.align.max(16)
+            )));
+        }
+        u32::try_from(size.div_ceil(self.chunk_bytes))
+            .map_err(|_| Error::gpu(format!("the '{name}' buffer has too many binding windows")))
+    }
+
+    /// The binding range of window `chunk` of `chunks` of `buf`.
+    fn window<'b>(
+        &self,
+        buf: &'b wgpu::Buffer,
+        chunk: u32,
+        chunks: u32,
+    ) -> wgpu::BindingResource<'b> {
+        if chunks <= 1 {
+            return buf.as_entire_binding();
+        }
+        let offset = u64::from(chunk) * self.chunk_bytes;
+        let size = self.chunk_bytes.min(buf.size().saturating_sub(offset));
+        wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+            buffer: buf,
+            offset,
+            size: wgpu::BufferSize::new(size),
+        })
+    }
 }
 
 impl Maker<'_> {
@@ -428,32 +531,22 @@ impl<'a> GpuFilter<'a> {
         let vertex_dims = dims(n_vertices, "vertices")?;
         let face_groups = face_dims.x * face_dims.y;
 
-        let (limit, limit_name) = {
-            let binding = limits.max_storage_buffer_binding_size;
-            let mut l = binding.min(limits.max_buffer_size);
-            let mut name = if binding <= limits.max_buffer_size {
-                "max_storage_buffer_binding_size".to_string()
-            } else {
-                "max_buffer_size".to_string()
-            };
-            if let Some(o) = opts.max_storage_binding_size {
-                if o < l {
-                    l = o;
-                    name = "storage-binding limit (overridden)".into();
-                }
-            }
-            (l, name)
+        let split = Split::new(limits, &opts);
+        let (limit, limit_name) = match opts.max_buffer_size {
+            Some(o) if o < limits.max_buffer_size => (o, "buffer size limit (overridden)".into()),
+            _ => (limits.max_buffer_size, "max_buffer_size".to_string()),
         };
         let device = &ctx.device;
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let made = (|| -> Result<(Buffers, Vec<wgpu::ComputePipeline>)> {
+        let made = (|| -> Result<Buffers> {
             let mk = Maker {
                 device,
                 limit,
                 limit_name,
             };
-            // Size checks of the big arrays first, before any allocation.
+            // Size checks of the big arrays first, before any allocation (buffers over the
+            // binding limit are split into windows; only max_buffer_size is final).
             let face4 = n_faces as u64 * 16;
             let jump4 = n_jumps as u64 * 16;
             mk.check("face field (vec4<f32> per face)", face4)?;
@@ -461,6 +554,14 @@ impl<'a> GpuFilter<'a> {
             mk.check("positions", n_vertices as u64 * 16)?;
             let nnz = n_faces as u64 + 2 * n_jumps as u64;
             mk.check("matrix values/columns", nnz * 4)?;
+            for (name, size) in [
+                ("face field (vec4<f32> per face)", face4),
+                ("jump-edge field (vec4<f32> per jump edge)", jump4),
+                ("positions", n_vertices as u64 * 16),
+                ("matrix values/columns", nnz * 4),
+            ] {
+                split.windows(name, size)?;
+            }
 
             let a = SystemMatrix::assemble(topo, geom, params.alpha, params.r);
             to_u32(a.csr.nnz(), "matrix entries")?;
@@ -553,11 +654,10 @@ impl<'a> GpuFilter<'a> {
                     mk.init("positions 1", &positions)?,
                 ],
             };
-            let pipelines = KERNELS.iter().map(|k| build_pipeline(device, k)).collect();
-            Ok((buffers, pipelines))
+            Ok(buffers)
         })();
         let scopes = check_scopes(oom, validation, "setting up the GPU filter");
-        let (buffers, pipelines) = made?;
+        let buffers = made?;
         scopes?;
 
         let mut filter = GpuFilter {
@@ -568,7 +668,9 @@ impl<'a> GpuFilter<'a> {
             n_jumps,
             n_vertices,
             buffers,
-            pipelines,
+            split,
+            chunks: Vec::new(),
+            pipelines: Vec::new(),
             stages: HashMap::new(),
             normals_in: problem.normals_in.clone(),
             positions_in: problem.positions.clone(),
@@ -581,14 +683,22 @@ impl<'a> GpuFilter<'a> {
         };
         let oom = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let validation = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        filter.build_stages(face_dims, jump_dims, vertex_dims);
-        check_scopes(oom, validation, "building the GPU bind groups")?;
+        let built = filter.build_stages(face_dims, jump_dims, vertex_dims);
+        let scopes = check_scopes(
+            oom,
+            validation,
+            "building the GPU pipelines and bind groups",
+        );
+        built?;
+        scopes?;
         filter.setup_seconds = t0.elapsed().as_secs_f64();
         Ok(filter)
     }
 
-    /// One bind group per stage: which buffers each kernel reads and writes there.
-    fn build_stages(&mut self, face: Dims, jump: Dims, vertex: Dims) {
+    /// One pipeline per kernel (its array bindings split into as many windows as the bound
+    /// buffers need) and one bind group per stage: which buffers each kernel reads and
+    /// writes there. Refuses kernels whose split bindings exceed the per-stage limit.
+    fn build_stages(&mut self, face: Dims, jump: Dims, vertex: Dims) -> Result<()> {
         let b = &self.buffers;
         let table: Vec<(Stage, Kernel, Vec<&wgpu::Buffer>)> = vec![
             (
@@ -783,27 +893,68 @@ impl<'a> GpuFilter<'a> {
                 ],
             ),
         ];
+        // Windows per binding of every kernel, from the buffers its stages bind.
+        let split = &self.split;
+        let mut chunks: Vec<Option<Vec<u32>>> = vec![None; KERNELS.len()];
+        for (_, kernel, bufs) in &table {
+            let k = spec(*kernel);
+            if bufs.len() != k.bindings.len() {
+                return Err(Error::gpu(format!(
+                    "internal: a stage of '{}' binds {} buffers, the table has {}",
+                    k.name,
+                    bufs.len(),
+                    k.bindings.len()
+                )));
+            }
+            let mut w = Vec::with_capacity(bufs.len());
+            for (b, buf) in k.bindings.iter().zip(bufs) {
+                w.push(match b.ty {
+                    Ty::Array(_) => split.windows(b.name, buf.size())?,
+                    Ty::Struct(_) => 1,
+                });
+            }
+            match &chunks[*kernel as usize] {
+                Some(prev) if *prev != w => {
+                    return Err(Error::gpu(format!(
+                        "internal: the stages of '{}' bind buffers of different sizes",
+                        k.name
+                    )))
+                }
+                Some(_) => {}
+                None => {
+                    check_split_bindings(split, k, &w, bufs)?;
+                    chunks[*kernel as usize] = Some(w);
+                }
+            }
+        }
+        let chunks: Vec<Vec<u32>> = chunks
+            .into_iter()
+            .zip(KERNELS)
+            .map(|(c, k)| c.unwrap_or_else(|| vec![1; k.bindings.len()]))
+            .collect();
+        let device = &self.ctx.device;
+        let pipelines: Vec<wgpu::ComputePipeline> = KERNELS
+            .iter()
+            .zip(&chunks)
+            .map(|(k, c)| build_pipeline(device, k, c, split.chunk_bytes))
+            .collect();
         let mut stages = HashMap::with_capacity(table.len());
         for (stage, kernel, bufs) in table {
             let k = spec(kernel);
-            debug_assert_eq!(bufs.len(), k.bindings.len(), "{}", k.name);
-            let pipeline = &self.pipelines[kernel as usize];
-            let entries: Vec<wgpu::BindGroupEntry> = bufs
+            let pipeline = &pipelines[kernel as usize];
+            let entries: Vec<wgpu::BindGroupEntry> = slots(k, &chunks[kernel as usize])
                 .iter()
                 .enumerate()
-                .map(|(i, buf)| wgpu::BindGroupEntry {
+                .map(|(i, d)| wgpu::BindGroupEntry {
                     binding: i as u32,
-                    resource: buf.as_entire_binding(),
+                    resource: split.window(bufs[d.binding], d.chunk, d.chunks),
                 })
                 .collect();
-            let group = self
-                .ctx
-                .device
-                .create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some(k.name),
-                    layout: &pipeline.get_bind_group_layout(0),
-                    entries: &entries,
-                });
+            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(k.name),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &entries,
+            });
             let dims = match k.grid {
                 Grid::Faces => face,
                 Grid::Jumps => jump,
@@ -813,6 +964,17 @@ impl<'a> GpuFilter<'a> {
             stages.insert(stage, (kernel, group, dims));
         }
         self.stages = stages;
+        self.pipelines = pipelines;
+        self.chunks = chunks;
+        Ok(())
+    }
+
+    /// Binding windows per binding of `kernel` (table order; 1 = unsplit), for tests and
+    /// reports of the split-binding path.
+    pub fn binding_chunks(&self, kernel: Kernel) -> &[u32] {
+        self.chunks
+            .get(kernel as usize)
+            .map_or(&[], |c| c.as_slice())
     }
 
     /// The device this filter runs on.
@@ -1363,21 +1525,70 @@ fn check_kernel_limits(limits: &wgpu::Limits) -> Result<()> {
     Ok(())
 }
 
-/// A pipeline (with its explicit bind-group layout) from one row of the binding table.
-fn build_pipeline(device: &wgpu::Device, k: &super::kernels::KernelSpec) -> wgpu::ComputePipeline {
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(k.file),
-        source: wgpu::ShaderSource::Wgsl(super::kernels::compose(k.source).into()),
-    });
-    let entries: Vec<wgpu::BindGroupLayoutEntry> = k
+/// Refuses a kernel whose bindings, once the buffers over the binding limit are split into
+/// `chunks` windows, exceed the per-stage storage-buffer or per-group binding limits.
+fn check_split_bindings(
+    split: &Split,
+    k: &KernelSpec,
+    chunks: &[u32],
+    bufs: &[&wgpu::Buffer],
+) -> Result<()> {
+    let storage: u64 = k
         .bindings
         .iter()
+        .zip(chunks)
+        .filter(|(b, _)| b.access != Access::Uniform)
+        .map(|(_, &c)| u64::from(c))
+        .sum();
+    let total: u64 = chunks.iter().map(|&c| u64::from(c)).sum();
+    let over = if storage > u64::from(split.max_storage) {
+        Some((storage, split.max_storage_name.as_str(), split.max_storage))
+    } else if total > u64::from(split.max_bindings) {
+        Some((total, "max_bindings_per_bind_group", split.max_bindings))
+    } else {
+        None
+    };
+    let Some((need, name, have)) = over else {
+        return Ok(());
+    };
+    let big: Vec<String> = k
+        .bindings
+        .iter()
+        .zip(chunks)
+        .zip(bufs)
+        .filter(|((_, &c), _)| c > 1)
+        .map(|((b, c), buf)| format!("'{}': {} bytes in {c} windows", b.name, buf.size()))
+        .collect();
+    Err(Error::gpu(format!(
+        "this mesh is too large for the device: kernel '{}' would need {need} bindings once its          buffers over the {} of {} bytes ({:.1} MiB) are split ({}), more than the device's          {name} of {have}; use the CPU backend (--backend cpu) or a device with larger limits",
+        k.name,
+        split.binding_limit_name,
+        split.binding_limit,
+        split.binding_limit as f64 / 1048576.0,
+        big.join(", ")
+    )))
+}
+
+/// A pipeline (with its explicit bind-group layout) from one row of the binding table, its
+/// array binding `i` split into `chunks[i]` windows of `chunk_bytes`.
+fn build_pipeline(
+    device: &wgpu::Device,
+    k: &KernelSpec,
+    chunks: &[u32],
+    chunk_bytes: u64,
+) -> wgpu::ComputePipeline {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(k.file),
+        source: wgpu::ShaderSource::Wgsl(super::kernels::compose(k, chunks, chunk_bytes).into()),
+    });
+    let entries: Vec<wgpu::BindGroupLayoutEntry> = slots(k, chunks)
+        .iter()
         .enumerate()
-        .map(|(i, b)| wgpu::BindGroupLayoutEntry {
+        .map(|(i, d)| wgpu::BindGroupLayoutEntry {
             binding: i as u32,
             visibility: wgpu::ShaderStages::COMPUTE,
             ty: wgpu::BindingType::Buffer {
-                ty: match b.access {
+                ty: match k.bindings[d.binding].access {
                     Access::Uniform => wgpu::BufferBindingType::Uniform,
                     Access::Read => wgpu::BufferBindingType::Storage { read_only: true },
                     Access::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
