@@ -14,7 +14,7 @@
 //! kernels can be checked against it one by one.
 
 use crate::error::{Error, Result};
-use crate::operators::{self, dist2_v, jump, norm, transpose_jump_weighted, Geometry, V3};
+use crate::operators::{self, dist2_v, norm, transpose_jump_weighted, Geometry, V3};
 use crate::solver::{CgSolver, CholeskySolver, NSolver, SolveStats, SolverKind, SystemMatrix};
 use crate::topology::Topology;
 use rayon::prelude::*;
@@ -108,15 +108,31 @@ pub struct FilterReport {
     pub iterate_seconds: f64,
 }
 
-/// Weights of eq. (9) from jumps: `w_e = exp(−‖[N]_e‖⁴)`.
+/// The weight of eq. (9) for one jump: `w_e = exp(−‖[N]_e‖⁴)`.
+#[inline]
+pub fn weight(j: V3) -> f64 {
+    let n2 = j[0] * j[0] + j[1] * j[1] + j[2] * j[2];
+    (-(n2 * n2)).exp()
+}
+
+/// The shrinkage of eq. (15) for one edge: with `v = [N]_e − λ_e / r`,
+/// `p_e = (1 − w_e / (r ‖v‖)) v` if `‖v‖ > w_e / r`, else 0.
+#[inline]
+pub fn shrink_one(j: V3, l: V3, we: f64, r: f64) -> V3 {
+    let v = [j[0] - l[0] / r, j[1] - l[1] / r, j[2] - l[2] / r];
+    let nv = norm(v);
+    let t = we / r;
+    if nv > t {
+        let s = 1.0 - t / nv;
+        [s * v[0], s * v[1], s * v[2]]
+    } else {
+        [0.0; 3]
+    }
+}
+
+/// Weights of eq. (9) from jumps, edge by edge ([`weight`]).
 pub fn weights(jumps: &[V3]) -> Vec<f64> {
-    jumps
-        .par_iter()
-        .map(|j| {
-            let n2 = j[0] * j[0] + j[1] * j[1] + j[2] * j[2];
-            (-(n2 * n2)).exp()
-        })
-        .collect()
+    jumps.par_iter().map(|&j| weight(j)).collect()
 }
 
 /// The p-subproblem (eq. 15) edge by edge: with `v = [N]_e − λ_e / r`,
@@ -126,17 +142,7 @@ pub fn shrink(jumps: &[V3], lambda: &[V3], w: &[f64], r: f64) -> Vec<V3> {
         .par_iter()
         .zip(lambda)
         .zip(w)
-        .map(|((j, l), &we)| {
-            let v = [j[0] - l[0] / r, j[1] - l[1] / r, j[2] - l[2] / r];
-            let nv = norm(v);
-            let t = we / r;
-            if nv > t {
-                let s = 1.0 - t / nv;
-                [s * v[0], s * v[1], s * v[2]]
-            } else {
-                [0.0; 3]
-            }
-        })
+        .map(|((&j, &l), &we)| shrink_one(j, l, we, r))
         .collect()
 }
 
@@ -209,7 +215,41 @@ pub struct NormalFilter<'a> {
     geom: &'a Geometry,
     params: FilterParams,
     solver: Box<dyn NSolver + 'a>,
+    /// `Dᵀ L` as a CSR matrix (faces × jump edges), so the right-hand side is one SpMV.
+    dtl: nalgebra_sparse::CsrMatrix<f64>,
+    /// `α S N_in`, fixed for the run once `N_in` is known.
+    fidelity: Vec<V3>,
+    /// Scratch: `λ + r p` on edges and the right-hand side on faces.
+    q: Vec<V3>,
+    b: Vec<V3>,
+    previous: Vec<V3>,
     setup_seconds: f64,
+}
+
+/// `Dᵀ L` as a CSR matrix: row τ holds `d_{e,τ} l_e` for each jump edge e of τ
+/// (`d = +1` on `τ1`, `−σ_e` on `τ2`).
+fn transpose_jump_matrix(
+    topo: &Topology,
+    geom: &Geometry,
+) -> Result<nalgebra_sparse::CsrMatrix<f64>> {
+    let n = topo.n_faces;
+    let offsets: Vec<usize> = topo.face_jump_offsets.iter().map(|&o| o as usize).collect();
+    let cols: Vec<usize> = topo.face_jumps.iter().map(|&j| j as usize).collect();
+    let mut vals = Vec::with_capacity(cols.len());
+    for f in 0..n {
+        for &j in topo.jumps_of_face(f) {
+            let e = &topo.jump_edges[j as usize];
+            let d = if e.faces[0] as usize == f {
+                1.0
+            } else {
+                -e.sign
+            };
+            vals.push(d * geom.jump_lengths[j as usize]);
+        }
+    }
+    // face_jumps lists each face's jump edges in increasing order, so the CSR data is valid.
+    nalgebra_sparse::CsrMatrix::try_from_csr_data(n, topo.jump_edges.len(), offsets, cols, vals)
+        .map_err(|e| Error::solver(format!("could not build the D^T L matrix: {e}")))
 }
 
 impl<'a> NormalFilter<'a> {
@@ -226,11 +266,18 @@ impl<'a> NormalFilter<'a> {
                 params.cg_max_iterations,
             )),
         };
+        let dtl = transpose_jump_matrix(topo, geom)?;
+        let (t, e) = (topo.n_faces, topo.jump_edges.len());
         Ok(NormalFilter {
             topo,
             geom,
             params,
             solver,
+            dtl,
+            fidelity: Vec::new(),
+            q: vec![[0.0; 3]; e],
+            b: vec![[0.0; 3]; t],
+            previous: vec![[0.0; 3]; t],
             setup_seconds: t0.elapsed().as_secs_f64(),
         })
     }
@@ -246,6 +293,10 @@ impl<'a> NormalFilter<'a> {
     }
 
     /// One ALM iteration in place; returns `‖N^k − N^{k−1}‖²_V` and the solve's stats.
+    ///
+    /// The same steps as [`rhs`], [`normalize`], [`operators::jump`], [`weights`], [`shrink`] and
+    /// [`update_multiplier`] (which the GPU kernels are checked against), fused into one pass
+    /// over the faces and one over the edges, with no allocation.
     pub fn step(
         &mut self,
         n_in: &[V3],
@@ -253,27 +304,69 @@ impl<'a> NormalFilter<'a> {
         first: bool,
     ) -> Result<(f64, SolveStats)> {
         let (alpha, r) = (self.params.alpha, self.params.r);
-        let b = rhs(
-            self.topo,
-            self.geom,
-            n_in,
-            &state.lambda,
-            &state.p,
-            alpha,
-            r,
+        if self.fidelity.len() != n_in.len() {
+            self.fidelity = n_in
+                .par_iter()
+                .zip(&self.geom.areas)
+                .map(|(n, &s)| [alpha * s * n[0], alpha * s * n[1], alpha * s * n[2]])
+                .collect();
+        }
+        // b = α S N_in + Dᵀ L (λ + r p)
+        self.q
+            .par_iter_mut()
+            .zip(&state.lambda)
+            .zip(&state.p)
+            .for_each(|((q, l), p)| *q = [l[0] + r * p[0], l[1] + r * p[1], l[2] + r * p[2]]);
+        let (offsets, cols, vals) = (
+            self.dtl.row_offsets(),
+            self.dtl.col_indices(),
+            self.dtl.values(),
         );
-        let previous = state.normals.clone();
-        let stats = self.solver.solve(&b, &mut state.normals)?;
+        let q = &self.q;
+        self.b
+            .par_iter_mut()
+            .with_min_len(1024)
+            .zip(&self.fidelity)
+            .enumerate()
+            .for_each(|(i, (b, fid))| {
+                let mut acc = *fid;
+                for k in offsets[i]..offsets[i + 1] {
+                    let (v, x) = (vals[k], q[cols[k]]);
+                    acc[0] += v * x[0];
+                    acc[1] += v * x[1];
+                    acc[2] += v * x[2];
+                }
+                *b = acc;
+            });
+        self.previous.copy_from_slice(&state.normals);
+        let stats = self.solver.solve(&self.b, &mut state.normals)?;
         normalize(&mut state.normals);
-        let jumps = jump(self.topo, &state.normals);
-        let w = weights(&jumps);
-        state.p = shrink(&jumps, &state.lambda, &w, r);
-        update_multiplier(&mut state.lambda, &state.p, &jumps, r);
+        // Edge pass: jump, weight (9), shrinkage (15), multiplier update.
+        let topo = self.topo;
+        let normals = &state.normals;
+        state
+            .p
+            .par_iter_mut()
+            .with_min_len(1024)
+            .zip(&mut state.lambda)
+            .zip(&topo.jump_edges)
+            .for_each(|((p, l), e)| {
+                let (a, b) = (normals[e.faces[0] as usize], normals[e.faces[1] as usize]);
+                let j = [
+                    a[0] - e.sign * b[0],
+                    a[1] - e.sign * b[1],
+                    a[2] - e.sign * b[2],
+                ];
+                *p = shrink_one(j, *l, weight(j), r);
+                for c in 0..3 {
+                    l[c] += r * (p[c] - j[c]);
+                }
+            });
         // N^{-1} = 0, so the first change is ‖N^0‖²_V.
         let change = if first {
             operators::inner_v(self.geom, &state.normals, &state.normals)
         } else {
-            dist2_v(self.geom, &state.normals, &previous)
+            dist2_v(self.geom, &state.normals, &self.previous)
         };
         Ok((change, stats))
     }

@@ -259,23 +259,37 @@ impl NSolver for CgSolver {
                     step[c] = rz[c] / pq[c];
                 }
             }
-            x.par_iter_mut()
+            // One pass: x += a p, r −= a q, z = D⁻¹ r, and the sums r·z, r·r.
+            let (rz_new, rr_new) = x
+                .par_iter_mut()
+                .with_min_len(4096)
                 .zip(&mut self.r)
+                .zip(&mut self.z)
                 .zip(&self.p)
                 .zip(&self.q)
-                .for_each(|(((x, r), p), q)| {
+                .zip(inv)
+                .map(|(((((x, r), z), p), q), d)| {
+                    let mut rz = [0.0; 3];
+                    let mut rr = [0.0; 3];
                     for c in 0..3 {
                         x[c] += step[c] * p[c];
                         r[c] -= step[c] * q[c];
+                        z[c] = r[c] * d;
+                        rz[c] = r[c] * z[c];
+                        rr[c] = r[c] * r[c];
                     }
-                });
-            self.z
-                .par_iter_mut()
-                .zip(&self.r)
-                .zip(inv)
-                .for_each(|((z, r), d)| *z = [r[0] * d, r[1] * d, r[2] * d]);
-            let rz_new = dot3(&self.r, &self.z);
-            rr = dot3(&self.r, &self.r);
+                    (rz, rr)
+                })
+                .reduce(
+                    || ([0.0; 3], [0.0; 3]),
+                    |(a, b), (c, d)| {
+                        (
+                            [a[0] + c[0], a[1] + c[1], a[2] + c[2]],
+                            [b[0] + d[0], b[1] + d[1], b[2] + d[2]],
+                        )
+                    },
+                );
+            rr = rr_new;
             let mut beta = [0.0; 3];
             for c in 0..3 {
                 if active[c] && rz[c] > 0.0 {

@@ -584,8 +584,7 @@ fn oversized_mesh_is_refused() {
         ..GpuOptions::default()
     });
     assert!(
-        msg.contains("4096") && msg.contains("buffer") && msg.contains("max_buffer_size")
-            || msg.contains("buffer size limit"),
+        msg.contains("4096") && msg.contains("'face field") && msg.contains("buffer size limit"),
         "{msg}"
     );
     let msg = refused(GpuOptions {
@@ -594,16 +593,17 @@ fn oversized_mesh_is_refused() {
         ..GpuOptions::default()
     });
     assert!(
-        msg.contains("4096") && msg.contains("rhs") && msg.contains("of 8"),
+        msg.contains("4096") && msg.contains("kernel '") && msg.contains("of 8"),
         "{msg}"
     );
-    // Splitting is enough here: the same binding limit without the binding-count cap runs.
+    // A binding limit that splitting can meet (at most 26 storage bindings per kernel, within
+    // wgpu's guaranteed minimum of 8 only when unsplit, but within lavapipe's 32) runs.
     let gpu = GpuFilter::with_options(
         &ctx,
         &problem,
         &params,
         GpuOptions {
-            max_storage_binding_size: Some(4096),
+            max_storage_binding_size: Some(16384),
             ..GpuOptions::default()
         },
     )

@@ -392,7 +392,10 @@ impl Split {
         }
         if self.chunk_bytes < self.align.max(16) {
             return Err(Error::gpu(format!(
-                "this mesh needs a {size}-byte '{name}' buffer, more than the device's {} of {}                  bytes, and that limit is too small to split the buffer into windows aligned to                  {} bytes (min_storage_buffer_offset_alignment); use the CPU backend                  (--backend cpu)",
+                "this mesh needs a {size}-byte '{name}' buffer, more than the device's {} of {} \
+                 bytes, and that limit is too small to split the buffer into windows aligned to \
+                 {} bytes (min_storage_buffer_offset_alignment); use the CPU backend \
+                 (--backend cpu)",
                 self.binding_limit_name,
                 self.binding_limit,
                 self.align.max(16)
@@ -1560,7 +1563,9 @@ fn check_split_bindings(
         .map(|((b, c), buf)| format!("'{}': {} bytes in {c} windows", b.name, buf.size()))
         .collect();
     Err(Error::gpu(format!(
-        "this mesh is too large for the device: kernel '{}' would need {need} bindings once its          buffers over the {} of {} bytes ({:.1} MiB) are split ({}), more than the device's          {name} of {have}; use the CPU backend (--backend cpu) or a device with larger limits",
+        "this mesh is too large for the device: kernel '{}' would need {need} bindings once its \
+         buffers over the {} of {} bytes ({:.1} MiB) are split ({}), more than the device's \
+         {name} of {have}; use the CPU backend (--backend cpu) or a device with larger limits",
         k.name,
         split.binding_limit_name,
         split.binding_limit,
