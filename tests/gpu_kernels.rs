@@ -596,8 +596,8 @@ fn oversized_mesh_is_refused() {
         msg.contains("4096") && msg.contains("kernel '") && msg.contains("of 8"),
         "{msg}"
     );
-    // A binding limit that splitting can meet (at most 26 storage bindings per kernel, within
-    // wgpu's guaranteed minimum of 8 only when unsplit, but within lavapipe's 32) runs.
+    // A binding limit that splitting can meet (at most 26 storage bindings per kernel here,
+    // within lavapipe's 32 storage buffers per stage) runs.
     let gpu = GpuFilter::with_options(
         &ctx,
         &problem,

@@ -108,7 +108,20 @@ pub fn run(args: Args) -> Result<()> {
             mesh.n_faces(),
             opts.solver == SolverKind::Cholesky,
         );
-        if let Some(avail) = resources::available_bytes() {
+        let avail = resources::available_bytes();
+        if !args.quiet && !args.json {
+            eprintln!(
+                "{}: {} vertices, {} faces; the CPU path needs about {}{}",
+                args.input.display(),
+                mesh.n_vertices(),
+                mesh.n_faces(),
+                resources::mib(need),
+                avail
+                    .map(|a| format!(" ({} available)", resources::mib(a)))
+                    .unwrap_or_default()
+            );
+        }
+        if let Some(avail) = avail {
             if need > avail {
                 return Err(Error::Resource {
                     message: format!(

@@ -1,9 +1,14 @@
 //! THE binding table: every compute kernel of the GPU path, its shader file, entry point,
-//! dispatch grid and bindings (binding `i` of `@group(0)` is `bindings[i]`).
+//! dispatch grid and bindings (unsplit, binding `i` of `@group(0)` is `bindings[i]`).
 //!
-//! Pipelines and bind-group layouts are built from this table only (`filter.rs`), and
-//! `tests/shaders_validate.rs` checks it against the WGSL declarations with naga, so a
-//! kernel and its host-side layout cannot drift apart silently.
+//! The kernel files declare no bindings: [`compose`] generates the declarations (and the
+//! `x_at` / `x_put` accessors of every array binding) from this table, and the host builds
+//! pipelines, bind-group layouts and bind groups from the same [`slots`] list (`filter.rs`).
+//! An array binding whose buffer exceeds the device's storage-binding limit is split into
+//! several bindings (windows of one buffer) there, without touching the kernel file.
+//! `tests/shaders_validate.rs` validates every kernel with naga, unsplit and split, and
+//! checks the generated declarations against [`slots`], so a kernel and its host-side
+//! layout cannot drift apart silently.
 
 /// How a kernel accesses a binding.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,0 +1,132 @@
+//! The `tvdenoise` command end to end: exit codes, messages, nothing clobbered.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tvdenoise"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tvdenoise-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn denoises_the_default_input_and_reports_json() {
+    let out = tmp("part.obj");
+    let _ = std::fs::remove_file(&out);
+    let o = bin()
+        .args(["denoise", "data/part_noisy.obj", "-o"])
+        .arg(&out)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["n_faces"], 8928);
+    assert!(v["alpha"].as_f64().unwrap() > 0.0 && v["r"].as_f64().unwrap() > 0.0);
+    assert!(v["iterations"].as_u64().unwrap() >= 1);
+    let mesh = tvdenoise::mesh::io::read_mesh(&out).unwrap();
+    let clean = tvdenoise::mesh::io::read_mesh("data/part_clean.obj".as_ref()).unwrap();
+    let noisy = tvdenoise::mesh::io::read_mesh("data/part_noisy.obj".as_ref()).unwrap();
+    let after = tvdenoise::metrics::compare(&mesh, &clean).unwrap().msae_deg;
+    let before = tvdenoise::metrics::compare(&noisy, &clean)
+        .unwrap()
+        .msae_deg;
+    assert!(after < 2.0 && before > 15.0, "MSAE {before} -> {after}");
+}
+
+#[test]
+fn errors_name_the_file_exit_non_zero_and_write_nothing() {
+    let out = tmp("never.obj");
+    let _ = std::fs::remove_file(&out);
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["denoise", "no/such/file.obj"], "no/such/file.obj"),
+        (
+            vec!["denoise", "data/part_noisy.obj", "--alpha", "-1"],
+            "alpha",
+        ),
+        (
+            vec!["denoise", "data/part_noisy.obj", "--r", "0"],
+            "invalid r",
+        ),
+        (
+            vec!["denoise", "data/part_noisy.obj", "--max-iters", "0"],
+            "max-iters",
+        ),
+        (
+            vec!["denoise", "data/part_noisy.obj", "--eps", "nan"],
+            "eps",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = bin().args(&args).arg("-o").arg(&out).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+        assert!(!out.exists(), "{args:?} wrote an output");
+    }
+}
+
+#[test]
+fn existing_outputs_and_the_input_are_never_clobbered() {
+    let out = tmp("precious.obj");
+    std::fs::write(&out, "precious").unwrap();
+    let o = bin()
+        .args(["denoise", "data/part_noisy.obj", "-q", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "precious");
+
+    let input = tmp("input.obj");
+    std::fs::copy("data/part_noisy.obj", &input).unwrap();
+    let before = std::fs::read(&input).unwrap();
+    let o = bin()
+        .args(["denoise"])
+        .arg(&input)
+        .arg("-o")
+        .arg(&input)
+        .arg("--force")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("input"));
+    assert_eq!(std::fs::read(&input).unwrap(), before);
+
+    let o = bin()
+        .args(["denoise", "data/part_noisy.obj", "-q", "--force", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert!(tvdenoise::mesh::io::read_mesh(&out).is_ok());
+}
+
+#[test]
+fn bad_mesh_files_give_one_line_errors() {
+    let empty = tmp("empty.off");
+    std::fs::write(&empty, "").unwrap();
+    let flat = tmp("flat.obj");
+    std::fs::write(&flat, "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n").unwrap();
+    for (path, needle) in [(&empty, "empty"), (&flat, "degenerate")] {
+        let o = bin()
+            .arg("denoise")
+            .arg(path)
+            .arg("-o")
+            .arg(tmp("x.obj"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains(path.file_name().unwrap().to_str().unwrap()) && err.contains(needle),
+            "{err}"
+        );
+    }
+}
