@@ -225,12 +225,9 @@ pub struct DenoiseReport {
     pub n_components: usize,
     /// `x = E / tvEnergy` of the input.
     pub x: f64,
-    /// Median jump of the input normals and the share of jumps above 3× the median.
-    pub mean_jump: f64,
-    pub median_jump: f64,
-    pub tail_fraction: f64,
-    pub feature_share: f64,
-    pub impulsive: bool,
+    /// The input statistics and the parameters the default rule derived from them.
+    pub estimate: Option<Estimate>,
+    /// The α and r used.
     pub alpha: f64,
     pub r: f64,
     /// Whether α / r came from the estimate (true) or the user (false).
@@ -319,11 +316,7 @@ pub fn run(
         n_unreferenced_vertices: topo.n_unreferenced_vertices(),
         n_components: topo.n_components,
         x: problem.estimate.x,
-        mean_jump: problem.estimate.mean_jump,
-        median_jump: problem.estimate.median_jump,
-        tail_fraction: problem.estimate.tail_fraction,
-        feature_share: problem.estimate.feature_share,
-        impulsive: problem.estimate.impulsive,
+        estimate: Some(problem.estimate),
         alpha,
         r,
         alpha_estimated: opts.alpha.is_none(),

@@ -490,7 +490,8 @@ impl<'a> GpuFilter<'a> {
 
     /// Assembles `A = α S + r Dᵀ L D` (as the CPU does, then rounded to f32), uploads the
     /// mesh and the initial state (N = N_in, λ = p = 0), and builds every pipeline and bind
-    /// group. Refuses meshes that exceed the device's limits.
+    /// group. Buffers over the storage-binding limit are bound as several windows; meshes that
+    /// do not fit even so (see the module docs, "Limits") are refused.
     pub fn with_options(
         ctx: &'a GpuContext,
         problem: &Problem,
