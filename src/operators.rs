@@ -100,17 +100,21 @@ impl Geometry {
 
 /// Face centroids at `positions`.
 pub fn centroids(positions: &[V3], faces: &[[u32; 3]]) -> Vec<V3> {
-    faces
-        .par_iter()
-        .map(|f| {
-            let [a, b, c] = f.map(|v| positions[v as usize]);
-            [
-                (a[0] + b[0] + c[0]) / 3.0,
-                (a[1] + b[1] + c[1]) / 3.0,
-                (a[2] + b[2] + c[2]) / 3.0,
-            ]
-        })
-        .collect()
+    let mut c = vec![[0.0; 3]; faces.len()];
+    centroids_into(positions, faces, &mut c);
+    c
+}
+
+/// Face centroids at `positions`, written into `out` (one per face).
+pub fn centroids_into(positions: &[V3], faces: &[[u32; 3]], out: &mut [V3]) {
+    out.par_iter_mut().zip(faces).for_each(|(o, f)| {
+        let [a, b, c] = f.map(|v| positions[v as usize]);
+        *o = [
+            (a[0] + b[0] + c[0]) / 3.0,
+            (a[1] + b[1] + c[1]) / 3.0,
+            (a[2] + b[2] + c[2]) / 3.0,
+        ];
+    });
 }
 
 /// The jump `[u]_e = u_τ1 − σ_e u_τ2` over every jump edge (eq. 2): `D u`, i.e. `∇u`.

@@ -24,7 +24,7 @@
 //! - **Unreferenced vertices** have no faces; the vertex update leaves them where they are.
 //! - **Several components** need nothing special: the operators never couple them.
 
-use std::collections::HashMap;
+use rayon::slice::ParallelSliceMut;
 
 /// One row of the signed incidence matrix `D`: the jump `u[faces[0]] − sign · u[faces[1]]`
 /// across the mesh edge `edge`.
@@ -73,39 +73,44 @@ impl Topology {
     /// range (the readers guarantee it).
     pub fn new(n_vertices: usize, faces: &[[u32; 3]]) -> Self {
         let n_faces = faces.len();
-        // Directed half-edges grouped by undirected edge.
-        let mut edge_index: HashMap<(u32, u32), u32> = HashMap::with_capacity(faces.len() * 2);
-        let mut edges: Vec<[u32; 2]> = Vec::with_capacity(faces.len() * 3 / 2 + 4);
-        // For each edge, the incident (face, runs a→b) pairs.
-        let mut incident: Vec<Vec<(u32, bool)>> = Vec::with_capacity(edges.capacity());
+        // Directed half-edges (a, b) keyed by their undirected edge, sorted so that each
+        // edge's incident faces are adjacent: O(F log F), no hash map, 16 bytes per half-edge.
         let mut n_collapsed_faces = 0;
+        let mut half: Vec<(u64, u32, bool)> = Vec::with_capacity(faces.len() * 3);
         for (fi, f) in faces.iter().enumerate() {
             if f[0] == f[1] || f[1] == f[2] || f[0] == f[2] {
                 n_collapsed_faces += 1;
             }
             for k in 0..3 {
                 let (a, b) = (f[k], f[(k + 1) % 3]);
-                if a == b {
-                    continue;
-                }
-                let key = (a.min(b), a.max(b));
-                let id = *edge_index.entry(key).or_insert_with(|| {
-                    edges.push([key.0, key.1]);
-                    incident.push(Vec::with_capacity(2));
-                    (edges.len() - 1) as u32
-                });
-                let list = &mut incident[id as usize];
-                // A face listing the same edge twice (a degenerate face) counts once.
-                if !list.iter().any(|&(g, _)| g == fi as u32) {
-                    list.push((fi as u32, a < b));
+                if a != b {
+                    let key = ((a.min(b) as u64) << 32) | a.max(b) as u64;
+                    half.push((key, fi as u32, a < b));
                 }
             }
         }
-        drop(edge_index);
+        half.par_sort_unstable();
 
-        let mut jump_edges = Vec::with_capacity(edges.len());
+        let mut edges: Vec<[u32; 2]> = Vec::with_capacity(faces.len() * 3 / 2 + 4);
+        let mut jump_edges = Vec::with_capacity(faces.len() * 3 / 2 + 4);
         let (mut n_boundary_edges, mut n_nonmanifold_edges, mut n_inconsistent_edges) = (0, 0, 0);
-        for (ei, list) in incident.iter().enumerate() {
+        let mut list: Vec<(u32, bool)> = Vec::with_capacity(4);
+        let mut start = 0;
+        while start < half.len() {
+            let key = half[start].0;
+            let mut end = start;
+            list.clear();
+            while end < half.len() && half[end].0 == key {
+                let (_, f, dir) = half[end];
+                // A face listing the same edge twice (a degenerate face) counts once.
+                if !list.iter().any(|&(g, _)| g == f) {
+                    list.push((f, dir));
+                }
+                end += 1;
+            }
+            start = end;
+            let ei = edges.len() as u32;
+            edges.push([(key >> 32) as u32, key as u32]);
             match list.len() {
                 0 => {}
                 1 => n_boundary_edges += 1,
@@ -116,7 +121,7 @@ impl Topology {
                         n_inconsistent_edges += 1;
                     }
                     jump_edges.push(JumpEdge {
-                        edge: ei as u32,
+                        edge: ei,
                         faces: [list[0].0, list[1].0],
                         sign: if consistent { 1.0 } else { -1.0 },
                         nonmanifold: false,
@@ -126,7 +131,7 @@ impl Topology {
                     n_nonmanifold_edges += 1;
                     for w in list.windows(2) {
                         jump_edges.push(JumpEdge {
-                            edge: ei as u32,
+                            edge: ei,
                             faces: [w[0].0, w[1].0],
                             sign: if (w[0].1 != w[1].1) != coincident(faces, w[0].0, w[1].0) {
                                 1.0
@@ -139,7 +144,7 @@ impl Topology {
                 }
             }
         }
-        drop(incident);
+        drop(half);
 
         let (vertex_face_offsets, vertex_faces) = csr(
             n_vertices,

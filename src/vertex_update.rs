@@ -13,13 +13,26 @@
 //! Vertices with no faces stay where they are; a zero normal (degenerate face with no
 //! neighbours) contributes nothing.
 
-use crate::operators::{centroids, dot, sub, V3};
+use crate::operators::{centroids_into, dot, sub, V3};
 use crate::topology::Topology;
 use rayon::prelude::*;
 
 /// One Sun et al. step: reads `positions`, writes the updated positions to `out`.
 pub fn step(topo: &Topology, faces: &[[u32; 3]], normals: &[V3], positions: &[V3], out: &mut [V3]) {
-    let c = centroids(positions, faces);
+    let mut c = vec![[0.0; 3]; faces.len()];
+    step_with(topo, faces, normals, positions, out, &mut c);
+}
+
+/// [`step`] with a caller-owned centroid buffer (one per face), reused across iterations.
+fn step_with(
+    topo: &Topology,
+    faces: &[[u32; 3]],
+    normals: &[V3],
+    positions: &[V3],
+    out: &mut [V3],
+    c: &mut [V3],
+) {
+    centroids_into(positions, faces, c);
     out.par_iter_mut()
         .with_min_len(1024)
         .enumerate()
@@ -52,8 +65,9 @@ pub fn update_vertices(
     iterations: usize,
 ) {
     let mut scratch = positions.clone();
+    let mut c = vec![[0.0; 3]; faces.len()];
     for _ in 0..iterations {
-        step(topo, faces, normals, positions, &mut scratch);
+        step_with(topo, faces, normals, positions, &mut scratch, &mut c);
         std::mem::swap(positions, &mut scratch);
     }
 }
