@@ -24,6 +24,7 @@ pub mod render;
 pub mod report;
 pub mod resources;
 pub mod solver;
+pub mod testdata;
 pub mod topology;
 pub mod tune;
 pub mod vertex_update;

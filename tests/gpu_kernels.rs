@@ -17,7 +17,6 @@
 //!
 //! The measured maxima are printed (run with `--nocapture`).
 
-use std::path::Path;
 use tvdenoise::denoise::Problem;
 use tvdenoise::filter::{self, FilterParams, NormalFilter};
 use tvdenoise::gpu::context::context_for_tests;
@@ -72,15 +71,8 @@ fn synthetic_mesh() -> Mesh {
 }
 
 fn real_mesh(name: &str) -> Option<Mesh> {
-    let path = format!("../shared/data/noisy/{name}");
-    if !Path::new(&path).exists() {
-        if std::env::var("CI").is_ok_and(|v| v == "true") {
-            panic!("{path} is missing and CI=true");
-        }
-        eprintln!("SKIPPED {name}: {path} not found");
-        return None;
-    }
-    Some(tvdenoise::mesh::io::read_mesh(Path::new(&path)).expect("readable mesh"))
+    let path = tvdenoise::testdata::shared_data(name, &format!("noisy/{name}"))?;
+    Some(tvdenoise::mesh::io::read_mesh(&path).expect("readable mesh"))
 }
 
 fn params_for(problem: &Problem) -> FilterParams {

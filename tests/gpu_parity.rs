@@ -11,21 +11,14 @@
 //!
 //! The measured values are printed (`--nocapture`).
 
-use std::path::Path;
 use tvdenoise::denoise::{run, Problem};
 use tvdenoise::gpu::context::context_for_tests;
 use tvdenoise::solver::SolverKind;
 use tvdenoise::{Backend, DenoiseOptions, Mesh};
 
-fn load(path: &str) -> Option<Mesh> {
-    if !Path::new(path).exists() {
-        if std::env::var("CI").is_ok_and(|v| v == "true") {
-            panic!("{path} is missing and CI=true");
-        }
-        eprintln!("SKIPPED: {path} not found");
-        return None;
-    }
-    Some(tvdenoise::mesh::io::read_mesh(Path::new(path)).expect("readable mesh"))
+fn load(rel: &str) -> Option<Mesh> {
+    let path = tvdenoise::testdata::shared_data("gpu_parity", rel)?;
+    Some(tvdenoise::mesh::io::read_mesh(&path).expect("readable mesh"))
 }
 
 fn angle_deg(a: [f64; 3], b: [f64; 3]) -> Option<f64> {
@@ -58,8 +51,8 @@ fn msae_deg(denoised: &Mesh, clean: &Mesh) -> f64 {
 
 fn parity(name: &str) {
     let (Some(noisy), Some(clean)) = (
-        load(&format!("../shared/data/noisy/{name}_normal_s0.2.obj")),
-        load(&format!("../shared/data/clean/{name}.obj")),
+        load(&format!("noisy/{name}_normal_s0.2.obj")),
+        load(&format!("clean/{name}.obj")),
     ) else {
         return;
     };

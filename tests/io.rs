@@ -492,16 +492,11 @@ fn unreferenced_vertices_duplicates_and_degenerates_are_kept() {
 /// Vertex and face counts of the project's test meshes, from ../shared/data/README.md.
 #[test]
 fn shared_test_meshes_read_with_documented_counts() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if !root.exists() {
-        if std::env::var("CI").as_deref() == Ok("true") {
-            panic!("../shared/data is missing and CI=true");
-        }
-        eprintln!(
-            "SKIPPED shared_test_meshes_read_with_documented_counts: ../shared/data is absent"
-        );
+    let Some(root) =
+        tvdenoise::testdata::shared_data("shared_test_meshes_read_with_documented_counts", "")
+    else {
         return;
-    }
+    };
     let expected = [
         ("fandisk", 6475, 12946),
         ("bunny", 34834, 69451),

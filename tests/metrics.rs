@@ -1,9 +1,8 @@
 //! Metrics of Sec. 5 (eqs. 18–20): exact values on constructed cases, and the noisy fandisk
 //! against the reference figure of the notes.
 
-use std::path::{Path, PathBuf};
-
 use tvdenoise::metrics::{compare, face_normal_angles};
+use tvdenoise::testdata::shared_data;
 use tvdenoise::{Error, Mesh};
 
 /// A planar grid in z = 0 with irregular spacing, so the faces have different areas and the
@@ -160,19 +159,6 @@ fn metrics_serialise_to_json() {
     for k in ["msae_deg", "msae_sq_rad2", "ev2", "evinf", "n_faces"] {
         assert!(j.get(k).is_some(), "{k} missing in {j}");
     }
-}
-
-/// `../shared/data/REL`, or `None` after a loud skip (a panic under CI=true).
-fn shared_data(test: &str, rel: &str) -> Option<PathBuf> {
-    let p = Path::new("../shared/data").join(rel);
-    if p.exists() {
-        return Some(p);
-    }
-    if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("{test}: {} is missing and CI=true", p.display());
-    }
-    eprintln!("SKIPPED {test}: {} not found", p.display());
-    None
 }
 
 #[test]

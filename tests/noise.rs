@@ -2,9 +2,9 @@
 //! with the evaluation harness's own noisy meshes.
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
 
 use tvdenoise::noise::{add_noise, mean_edge_length, vertex_normals, NoiseMode, NoiseOptions};
+use tvdenoise::testdata::shared_data;
 use tvdenoise::{Error, Mesh};
 
 /// The surface of the cube [-1, 1]³, each side an n × n grid of squares split in two,
@@ -286,19 +286,6 @@ fn invalid_parameters_are_refused() {
     nan.positions[3][0] = f64::NAN;
     assert!(add_noise(&nan, &opts(0.1, NoiseMode::Normal, 0)).is_err());
     assert!(add_noise(&Mesh::new(vec![], vec![]), &opts(0.1, NoiseMode::Normal, 0)).is_err());
-}
-
-/// `../shared/data/REL`, or `None` after a loud skip (a panic under CI=true).
-fn shared_data(test: &str, rel: &str) -> Option<PathBuf> {
-    let p = Path::new("../shared/data").join(rel);
-    if p.exists() {
-        return Some(p);
-    }
-    if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("{test}: {} is missing and CI=true", p.display());
-    }
-    eprintln!("SKIPPED {test}: {} not found", p.display());
-    None
 }
 
 /// Our noise, at the harness's settings, corrupts fandisk as much as the harness's noise did
