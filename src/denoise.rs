@@ -13,6 +13,11 @@ use crate::solver::SolverKind;
 use crate::topology::Topology;
 use std::time::Instant;
 
+/// Rounds of fold repair and vertex-update steps per round (see
+/// [`crate::vertex_update::repair_folds`]).
+const FOLD_REPAIR_ROUNDS: usize = 10;
+const FOLD_REPAIR_SUN_ITERATIONS: usize = 5;
+
 /// Where the normal filter and the vertex update run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Backend {
@@ -52,6 +57,9 @@ pub struct DenoiseOptions {
     pub backend: Backend,
     pub cg_tolerance: f64,
     pub cg_max_iterations: usize,
+    /// Unfold triangles the vertex update left folded over ([`crate::vertex_update::repair_folds`];
+    /// not in the paper). On by default.
+    pub repair_folds: bool,
 }
 
 impl Default for DenoiseOptions {
@@ -67,6 +75,7 @@ impl Default for DenoiseOptions {
             backend: Backend::Cpu,
             cg_tolerance: f.cg_tolerance,
             cg_max_iterations: f.cg_max_iterations,
+            repair_folds: true,
         }
     }
 }
@@ -118,8 +127,12 @@ pub struct Problem {
     pub input_positions: Vec<V3>,
     pub normalization: Normalization,
     pub geometry: Geometry,
-    /// Noisy face normals `N_in` (zero for degenerate faces).
+    /// Noisy face normals `N_in` (zero for degenerate faces). Faces folded over by the noise
+    /// (normal against the smoothed normals of their neighbourhood) are turned back, unless
+    /// the problem was made with `orient_folds = false` ([`Problem::with_fold_orientation`]).
     pub normals_in: Vec<V3>,
+    /// Number of input normals turned back.
+    pub n_folded_input: usize,
     /// Parameters estimated from the input (used where the options leave them open).
     pub estimate: Estimate,
 }
@@ -127,6 +140,12 @@ pub struct Problem {
 impl Problem {
     /// Checks the mesh and prepares it. `context` (usually the file name) prefixes errors.
     pub fn new(mesh: &Mesh, context: &str) -> Result<Self> {
+        Self::with_fold_orientation(mesh, context, true)
+    }
+
+    /// [`Problem::new`], choosing whether folded input normals are turned back (`false`: the
+    /// paper's method exactly).
+    pub fn with_fold_orientation(mesh: &Mesh, context: &str, orient_folds: bool) -> Result<Self> {
         if mesh.faces.is_empty() {
             return Err(Error::invalid_mesh(
                 context,
@@ -167,7 +186,7 @@ impl Problem {
                 "every face is degenerate (zero area): there are no normals to filter",
             ));
         }
-        let normals_in = geometry.normals.clone();
+        let mut normals_in = geometry.normals.clone();
         topology.orient_nonmanifold(&normals_in);
         let tv = total_variation(&topology, &geometry, &normals_in);
         let mut magnitudes: Vec<f64> = crate::operators::jump(&topology, &normals_in)
@@ -175,13 +194,14 @@ impl Problem {
             .map(|j| crate::operators::norm(*j))
             .collect();
         let total_length: f64 = geometry.jump_lengths.iter().sum();
-        let feature_share = crate::params::smoothed_jump_share(
+        let smooth = crate::params::smooth_normals(
             &topology,
             &geometry.areas,
             &normals_in,
             crate::params::FEATURE_PASSES,
-            crate::params::FEATURE_THRESHOLD,
         );
+        let feature_share =
+            crate::params::jump_share(&topology, &smooth, crate::params::FEATURE_THRESHOLD);
         let estimate = estimate(
             topology.edges.len(),
             tv,
@@ -190,6 +210,15 @@ impl Problem {
             feature_share,
         );
         drop(magnitudes);
+        let mut n_folded_input = 0;
+        if orient_folds {
+            for (n, s) in normals_in.iter_mut().zip(&smooth) {
+                if crate::operators::dot(*n, *s) < 0.0 {
+                    *n = [-n[0], -n[1], -n[2]];
+                    n_folded_input += 1;
+                }
+            }
+        }
         Ok(Problem {
             topology,
             faces: mesh.faces.clone(),
@@ -198,6 +227,7 @@ impl Problem {
             normalization,
             geometry,
             normals_in,
+            n_folded_input,
             estimate,
         })
     }
@@ -252,6 +282,10 @@ pub struct DenoiseReport {
     pub vertex_seconds: f64,
     /// Dispatches, readbacks and CG work of a GPU run.
     pub gpu_stats: Option<crate::gpu::GpuStats>,
+    /// Input normals turned back because their face was folded over.
+    pub n_folded_input: usize,
+    /// What the fold repair after the vertex update did.
+    pub fold_repair: Option<crate::vertex_update::FoldRepair>,
 }
 
 /// The result of a run: the denoised positions (input frame), the filtered normals and the
@@ -371,6 +405,19 @@ pub fn run(
     report.cg_max_residual = filter.cg_max_residual;
     report.setup_seconds = filter.setup_seconds;
     report.filter_seconds = filter.iterate_seconds;
+    report.n_folded_input = problem.n_folded_input;
+    if opts.repair_folds {
+        let t = Instant::now();
+        report.fold_repair = Some(crate::vertex_update::repair_folds(
+            topo,
+            &problem.faces,
+            &normals,
+            &mut positions,
+            FOLD_REPAIR_ROUNDS,
+            FOLD_REPAIR_SUN_ITERATIONS,
+        ));
+        report.vertex_seconds += t.elapsed().as_secs_f64();
+    }
     if positions.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
         return Err(Error::solver(
             "the vertex update produced non-finite positions",

@@ -208,17 +208,15 @@ pub fn estimate(
     }
 }
 
-/// Share of jump edges whose jump still exceeds `threshold` after `passes` rounds of
-/// averaging each face normal with its neighbours' (area-weighted, renormalised). Averaging
-/// removes most of the noise and keeps creases: a cheap sign of a piecewise-flat (CAD-like)
-/// surface. Linear in the mesh size.
-pub fn smoothed_jump_share(
+/// `passes` rounds of replacing each face normal by the area-weighted, renormalised mean of
+/// itself and its neighbours across jump edges (respecting `σ_e`). Removes most of the
+/// noise; used to detect creases ([`smoothed_jump_share`]) and folded faces.
+pub fn smooth_normals(
     topo: &crate::topology::Topology,
     areas: &[f64],
     normals: &[V3],
     passes: usize,
-    threshold: f64,
-) -> f64 {
+) -> Vec<V3> {
     use rayon::prelude::*;
     let mut n = normals.to_vec();
     for _ in 0..passes {
@@ -228,13 +226,13 @@ pub fn smoothed_jump_share(
                 let mut acc = [n[f][0] * areas[f], n[f][1] * areas[f], n[f][2] * areas[f]];
                 for &j in topo.jumps_of_face(f) {
                     let e = &topo.jump_edges[j as usize];
-                    let (g, s) = if e.faces[0] as usize == f {
-                        (e.faces[1] as usize, e.sign)
+                    let g = if e.faces[0] as usize == f {
+                        e.faces[1] as usize
                     } else {
-                        (e.faces[0] as usize, e.sign)
+                        e.faces[0] as usize
                     };
                     for c in 0..3 {
-                        acc[c] += s * areas[g] * n[g][c];
+                        acc[c] += e.sign * areas[g] * n[g][c];
                     }
                 }
                 let l = crate::operators::norm(acc);
@@ -246,7 +244,30 @@ pub fn smoothed_jump_share(
             })
             .collect();
     }
-    let jumps = crate::operators::jump(topo, &n);
+    n
+}
+
+/// Share of jump edges whose jump still exceeds `threshold` after `passes` rounds of
+/// averaging each face normal with its neighbours' (area-weighted, renormalised). Averaging
+/// removes most of the noise and keeps creases: a cheap sign of a piecewise-flat (CAD-like)
+/// surface. Linear in the mesh size.
+pub fn smoothed_jump_share(
+    topo: &crate::topology::Topology,
+    areas: &[f64],
+    normals: &[V3],
+    passes: usize,
+    threshold: f64,
+) -> f64 {
+    jump_share(
+        topo,
+        &smooth_normals(topo, areas, normals, passes),
+        threshold,
+    )
+}
+
+/// Share of jump edges of the field `n` whose jump exceeds `threshold`.
+pub fn jump_share(topo: &crate::topology::Topology, n: &[V3], threshold: f64) -> f64 {
+    let jumps = crate::operators::jump(topo, n);
     let count = jumps
         .iter()
         .filter(|j| crate::operators::norm(**j) > threshold)

@@ -71,3 +71,169 @@ pub fn update_vertices(
         std::mem::swap(positions, &mut scratch);
     }
 }
+
+/// The Sun et al. update of one vertex, centroids computed from `positions`.
+fn sun_position(
+    topo: &Topology,
+    faces: &[[u32; 3]],
+    normals: &[V3],
+    positions: &[V3],
+    v: usize,
+) -> V3 {
+    let p = positions[v];
+    let fs = topo.faces_of_vertex(v);
+    if fs.is_empty() {
+        return p;
+    }
+    let mut acc = [0.0; 3];
+    for &f in fs {
+        let [a, b, c] = faces[f as usize].map(|w| positions[w as usize]);
+        let cf = [
+            (a[0] + b[0] + c[0]) / 3.0,
+            (a[1] + b[1] + c[1]) / 3.0,
+            (a[2] + b[2] + c[2]) / 3.0,
+        ];
+        let n = normals[f as usize];
+        let d = dot(n, sub(cf, p));
+        for i in 0..3 {
+            acc[i] += n[i] * d;
+        }
+    }
+    let k = 1.0 / fs.len() as f64;
+    [p[0] + k * acc[0], p[1] + k * acc[1], p[2] + k * acc[2]]
+}
+
+/// What [`repair_folds`] did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct FoldRepair {
+    /// Faces whose orientation opposed their filtered normal after the vertex update.
+    pub folded_before: usize,
+    /// Such faces left after the repair.
+    pub folded_after: usize,
+    /// Repair rounds run.
+    pub rounds: usize,
+}
+
+/// Faces whose current geometric normal points against their filtered normal.
+fn folded_faces(faces: &[[u32; 3]], normals: &[V3], positions: &[V3]) -> Vec<usize> {
+    faces
+        .par_iter()
+        .zip(normals)
+        .enumerate()
+        .filter_map(|(i, (f, n))| {
+            let [a, b, c] = f.map(|v| positions[v as usize]);
+            let g = crate::operators::cross(sub(b, a), sub(c, a));
+            (dot(g, *n) < 0.0).then_some(i)
+        })
+        .collect()
+}
+
+/// Unfolds triangles that the vertex update left folded over (not in the paper).
+///
+/// Strong noise with a tangential part (isotropic noise of σ ≥ 0.2 mean edge lengths) folds
+/// a few per cent of the triangles over. The normal filter can give such a face the right
+/// normal, but Sun et al.'s update is blind to the sign of `n_f` (it only makes faces
+/// perpendicular to it), so the fold survives and costs a 180° normal error. Each round moves
+/// the vertices of folded faces to the centroid of their one-ring *within the tangent plane*
+/// of their mean filtered normal (so the surface does not move along the normal), then runs
+/// `sun_iterations` vertex-update steps on those vertices and their one-ring (the rest of the
+/// mesh is untouched); it stops when no fold is left, when a round removes none, or after
+/// `max_rounds`.
+pub fn repair_folds(
+    topo: &Topology,
+    faces: &[[u32; 3]],
+    normals: &[V3],
+    positions: &mut Vec<V3>,
+    max_rounds: usize,
+    sun_iterations: usize,
+) -> FoldRepair {
+    let mut folded = folded_faces(faces, normals, positions);
+    let mut report = FoldRepair {
+        folded_before: folded.len(),
+        ..Default::default()
+    };
+    let mut mark = vec![false; positions.len()];
+    while !folded.is_empty() && report.rounds < max_rounds {
+        report.rounds += 1;
+        let mut verts: Vec<usize> = Vec::with_capacity(folded.len() * 3);
+        for &f in &folded {
+            for &v in &faces[f] {
+                if !mark[v as usize] {
+                    mark[v as usize] = true;
+                    verts.push(v as usize);
+                }
+            }
+        }
+        let moves: Vec<(usize, V3)> = verts
+            .par_iter()
+            .map(|&v| {
+                let p = positions[v];
+                let (mut c, mut k) = ([0.0; 3], 0.0);
+                let mut n = [0.0; 3];
+                for &f in topo.faces_of_vertex(v) {
+                    let nf = normals[f as usize];
+                    for i in 0..3 {
+                        n[i] += nf[i];
+                    }
+                    for &w in &faces[f as usize] {
+                        if w as usize != v {
+                            let q = positions[w as usize];
+                            for i in 0..3 {
+                                c[i] += q[i];
+                            }
+                            k += 1.0;
+                        }
+                    }
+                }
+                if k == 0.0 {
+                    return (v, p);
+                }
+                let d = [c[0] / k - p[0], c[1] / k - p[1], c[2] / k - p[2]];
+                let ln = dot(n, n).sqrt();
+                let t = if ln > 0.0 {
+                    let n = [n[0] / ln, n[1] / ln, n[2] / ln];
+                    let s = dot(d, n);
+                    [d[0] - s * n[0], d[1] - s * n[1], d[2] - s * n[2]]
+                } else {
+                    d
+                };
+                (v, [p[0] + t[0], p[1] + t[1], p[2] + t[2]])
+            })
+            .collect();
+        for (v, p) in moves {
+            positions[v] = p;
+        }
+        // Sun et al. steps on the moved vertices and their one-ring only, so the rest of the
+        // mesh keeps exactly the result of the vertex update.
+        let mut region = verts.clone();
+        for &v in &verts {
+            for &f in topo.faces_of_vertex(v) {
+                for &w in &faces[f as usize] {
+                    if !mark[w as usize] {
+                        mark[w as usize] = true;
+                        region.push(w as usize);
+                    }
+                }
+            }
+        }
+        for &v in &region {
+            mark[v] = false;
+        }
+        for _ in 0..sun_iterations {
+            let updated: Vec<V3> = region
+                .par_iter()
+                .map(|&v| sun_position(topo, faces, normals, positions, v))
+                .collect();
+            for (&v, p) in region.iter().zip(updated) {
+                positions[v] = p;
+            }
+        }
+        let before = folded.len();
+        folded = folded_faces(faces, normals, positions);
+        if folded.len() >= before {
+            break;
+        }
+    }
+    report.folded_after = folded.len();
+    report
+}

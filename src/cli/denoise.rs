@@ -39,6 +39,10 @@ pub struct MethodArgs {
     /// CG relative residual target per channel.
     #[arg(long = "cg-tol", default_value_t = 1e-6)]
     pub cg_tol: f64,
+    /// Turn off the fold repair (turning back folded input normals, unfolding triangles
+    /// after the vertex update): the paper's method exactly.
+    #[arg(long = "no-fold-repair")]
+    pub no_fold_repair: bool,
 }
 
 impl MethodArgs {
@@ -53,6 +57,7 @@ impl MethodArgs {
             solver: self.solver,
             backend: self.backend,
             cg_tolerance: self.cg_tol,
+            repair_folds: !self.no_fold_repair,
             ..DenoiseOptions::default()
         }
     }
@@ -138,7 +143,7 @@ pub fn run(args: Args) -> Result<()> {
 
     let t = Instant::now();
     let context = args.input.display().to_string();
-    let problem = Problem::new(&mesh, &context)?;
+    let problem = Problem::with_fold_orientation(&mesh, &context, opts.repair_folds)?;
     let prepare_seconds = t.elapsed().as_secs_f64();
 
     let bar = ProgressBar::with_draw_target(
@@ -218,6 +223,12 @@ fn print_summary(s: &Summary) {
         r.cg_iterations,
         r.cg_max_residual
     );
+    if let Some(f) = &r.fold_repair {
+        println!(
+            "fold repair: {} input normals turned back; {} folded faces after the vertex update, {} left after {} rounds",
+            r.n_folded_input, f.folded_before, f.folded_after, f.rounds
+        );
+    }
     if let Some(g) = &r.gpu_stats {
         println!(
             "gpu: {:.1} dispatches and {:.2} readbacks per ALM iteration; vertex update {} dispatches, {} readbacks",
