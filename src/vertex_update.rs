@@ -143,7 +143,7 @@ pub fn repair_folds(
     topo: &Topology,
     faces: &[[u32; 3]],
     normals: &[V3],
-    positions: &mut Vec<V3>,
+    positions: &mut [V3],
     max_rounds: usize,
     sun_iterations: usize,
 ) -> FoldRepair {
