@@ -60,8 +60,12 @@ fn parity(name: &str) {
         return;
     };
     let problem = Problem::new(&noisy, name).unwrap();
+    // The fold repair after the vertex update is the same CPU code for both backends, but
+    // its yes/no decisions per face amplify f32 rounding on the few unstable faces, so the
+    // backends are compared on what they compute themselves: the filter and the update.
     let base = DenoiseOptions {
         solver: SolverKind::Cg,
+        repair_folds: false,
         ..DenoiseOptions::default()
     };
     let cpu_opts = DenoiseOptions {
