@@ -18,6 +18,11 @@ use std::time::Instant;
 const FOLD_REPAIR_ROUNDS: usize = 10;
 const FOLD_REPAIR_SUN_ITERATIONS: usize = 5;
 
+/// An input normal is taken as folded over when it makes more than 105° with the smoothed
+/// normal of its neighbourhood (cosine below −0.25), well past the creases the smoothing
+/// blurs. Measured: at 0 (90°) fandisk σ = 0.3 lost 5%; at −0.5 igea iso σ = 0.3 lost 7%.
+const FOLD_COS: f64 = -0.25;
+
 /// Where the normal filter and the vertex update run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Backend {
@@ -213,7 +218,7 @@ impl Problem {
         let mut n_folded_input = 0;
         if orient_folds {
             for (n, s) in normals_in.iter_mut().zip(&smooth) {
-                if crate::operators::dot(*n, *s) < 0.0 {
+                if crate::operators::dot(*n, *s) < FOLD_COS {
                     *n = [-n[0], -n[1], -n[2]];
                     n_folded_input += 1;
                 }

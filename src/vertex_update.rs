@@ -137,7 +137,7 @@ fn folded_faces(faces: &[[u32; 3]], normals: &[V3], positions: &[V3]) -> Vec<usi
 /// the vertices of folded faces to the centroid of their one-ring *within the tangent plane*
 /// of their mean filtered normal (so the surface does not move along the normal), then runs
 /// `sun_iterations` vertex-update steps on those vertices and their one-ring (the rest of the
-/// mesh is untouched); it stops when no fold is left, when a round removes none, or after
+/// mesh is untouched); it stops when no fold is left, when two rounds in a row remove none, or after
 /// `max_rounds`.
 pub fn repair_folds(
     topo: &Topology,
@@ -153,6 +153,7 @@ pub fn repair_folds(
         ..Default::default()
     };
     let mut mark = vec![false; positions.len()];
+    let mut stalls = 0;
     while !folded.is_empty() && report.rounds < max_rounds {
         report.rounds += 1;
         let mut verts: Vec<usize> = Vec::with_capacity(folded.len() * 3);
@@ -230,7 +231,12 @@ pub fn repair_folds(
         }
         let before = folded.len();
         folded = folded_faces(faces, normals, positions);
-        if folded.len() >= before {
+        stalls = if folded.len() >= before {
+            stalls + 1
+        } else {
+            0
+        };
+        if stalls >= 2 {
             break;
         }
     }
