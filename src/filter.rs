@@ -235,18 +235,7 @@ fn transpose_jump_matrix(
     let n = topo.n_faces;
     let offsets: Vec<usize> = topo.face_jump_offsets.iter().map(|&o| o as usize).collect();
     let cols: Vec<usize> = topo.face_jumps.iter().map(|&j| j as usize).collect();
-    let mut vals = Vec::with_capacity(cols.len());
-    for f in 0..n {
-        for &j in topo.jumps_of_face(f) {
-            let e = &topo.jump_edges[j as usize];
-            let d = if e.faces[0] as usize == f {
-                1.0
-            } else {
-                -e.sign
-            };
-            vals.push(d * geom.jump_lengths[j as usize]);
-        }
-    }
+    let vals = operators::face_jump_coefficients(topo, &geom.jump_lengths);
     // face_jumps lists each face's jump edges in increasing order, so the CSR data is valid.
     nalgebra_sparse::CsrMatrix::try_from_csr_data(n, topo.jump_edges.len(), offsets, cols, vals)
         .map_err(|e| Error::solver(format!("could not build the D^T L matrix: {e}")))

@@ -132,6 +132,25 @@ pub fn jump(topo: &Topology, u: &[V3]) -> Vec<V3> {
         .collect()
 }
 
+/// The entries of `Dᵀ L` in the face→jump CSR order of [`Topology::face_jumps`]:
+/// `d_{e,τ} l_e` with `d = +1` on `τ1` and `−σ_e` on `τ2`. Both the CPU filter's CSR matrix
+/// and the GPU right-hand-side kernel are built from these.
+pub fn face_jump_coefficients(topo: &Topology, lengths: &[f64]) -> Vec<f64> {
+    let mut coef = Vec::with_capacity(topo.face_jumps.len());
+    for f in 0..topo.n_faces {
+        for &j in topo.jumps_of_face(f) {
+            let e = &topo.jump_edges[j as usize];
+            let d = if e.faces[0] as usize == f {
+                1.0
+            } else {
+                -e.sign
+            };
+            coef.push(d * lengths[j as usize]);
+        }
+    }
+    coef
+}
+
 /// `Dᵀ L p`: for each face, `Σ_e d_{e,τ} l_e p_e` with `d = +1` on `τ1` and `−σ_e` on `τ2`.
 pub fn transpose_jump_weighted(topo: &Topology, lengths: &[f64], p: &[V3]) -> Vec<V3> {
     (0..topo.n_faces)

@@ -586,19 +586,12 @@ impl<'a> GpuFilter<'a> {
                 .zip(&geom.jump_lengths)
                 .map(|(e, &l)| [e.sign as f32, l as f32])
                 .collect();
-            // d_{e,τ} l_e per face→jump CSR entry, as operators::transpose_jump_weighted.
-            let mut face_jump_coef = Vec::with_capacity(topo.face_jumps.len());
-            for f in 0..n_faces {
-                for &j in topo.jumps_of_face(f) {
-                    let e = &topo.jump_edges[j as usize];
-                    let d = if e.faces[0] as usize == f {
-                        1.0
-                    } else {
-                        -e.sign
-                    };
-                    face_jump_coef.push((d * geom.jump_lengths[j as usize]) as f32);
-                }
-            }
+            // d_{e,τ} l_e per face→jump CSR entry.
+            let face_jump_coef: Vec<f32> =
+                crate::operators::face_jump_coefficients(topo, &geom.jump_lengths)
+                    .into_iter()
+                    .map(|c| c as f32)
+                    .collect();
             let faces_flat: Vec<u32> = problem.faces.iter().flatten().copied().collect();
             let areas: Vec<f32> = geom.areas.iter().map(|&s| s as f32).collect();
             let normals_in = vec4s(&problem.normals_in);
