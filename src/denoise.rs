@@ -363,20 +363,43 @@ pub fn run(
         vertex_iterations: opts.vertex_iterations,
         ..Default::default()
     };
-    let use_gpu = match opts.backend {
-        Backend::Cpu => false,
-        Backend::Gpu => true,
-        Backend::Auto => gpu.is_some() || crate::gpu::GpuContext::new().is_ok(),
-    };
-    let (normals, mut positions, filter) = if use_gpu {
-        let owned;
-        let ctx = match gpu {
-            Some(c) => c,
+    // `auto` takes a real GPU only: a software adapter (lavapipe) is slower than the CPU path.
+    let owned: Option<crate::gpu::GpuContext>;
+    let mut auto_note = None;
+    let device = match opts.backend {
+        Backend::Cpu => None,
+        Backend::Gpu => match gpu {
+            Some(c) => Some(c),
             None => {
-                owned = crate::gpu::GpuContext::new()?;
-                &owned
+                owned = Some(crate::gpu::GpuContext::new()?);
+                owned.as_ref()
             }
-        };
+        },
+        Backend::Auto => {
+            let found = match gpu {
+                Some(c) => Some(c),
+                None => {
+                    owned = crate::gpu::GpuContext::new().ok();
+                    owned.as_ref()
+                }
+            };
+            match found {
+                Some(c) if !c.is_software() => Some(c),
+                Some(c) => {
+                    auto_note = Some(format!(
+                        "auto: the only adapter, {}, is a software one and slower than the CPU",
+                        c.describe()
+                    ));
+                    None
+                }
+                None => {
+                    auto_note = Some("auto: no GPU adapter".to_string());
+                    None
+                }
+            }
+        }
+    };
+    let (normals, mut positions, filter) = if let Some(ctx) = device {
         report.backend = format!("gpu: {}", ctx.describe());
         report.solver = "cg (f32, GPU)".into();
         let out = crate::gpu::run_problem(ctx, problem, &params, opts.vertex_iterations, progress)?;
@@ -384,7 +407,10 @@ pub fn run(
         report.gpu_stats = Some(out.stats);
         (out.normals, out.positions, out.filter)
     } else {
-        report.backend = "cpu".into();
+        report.backend = match auto_note {
+            Some(n) => format!("cpu ({n})"),
+            None => "cpu".into(),
+        };
         report.solver = match params.solver {
             SolverKind::Cholesky => "cholesky (faer, AMD)".into(),
             SolverKind::Cg => "cg (Jacobi, f64)".into(),
