@@ -7,7 +7,7 @@
 use crate::error::{Error, Result};
 use crate::filter::{FilterParams, NormalFilter};
 use crate::mesh::Mesh;
-use crate::operators::{total_variation, Geometry, V3};
+use crate::operators::{Geometry, V3};
 use crate::params::{estimate, Estimate, Normalization};
 use crate::solver::SolverKind;
 use crate::topology::Topology;
@@ -193,11 +193,16 @@ impl Problem {
         }
         let mut normals_in = geometry.normals.clone();
         topology.orient_nonmanifold(&normals_in);
-        let tv = total_variation(&topology, &geometry, &normals_in);
         let mut magnitudes: Vec<f64> = crate::operators::jump(&topology, &normals_in)
             .iter()
             .map(|j| crate::operators::norm(*j))
             .collect();
+        // The vectorial TV of eq. (6) from the same jumps.
+        let tv: f64 = magnitudes
+            .iter()
+            .zip(&geometry.jump_lengths)
+            .map(|(m, l)| m * l)
+            .sum();
         let total_length: f64 = geometry.jump_lengths.iter().sum();
         let smooth = crate::params::smooth_normals(
             &topology,

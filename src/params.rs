@@ -88,7 +88,7 @@ pub struct Estimate {
     /// Share of jump edges whose jump exceeds three times the median (sharp features and
     /// impulses: the tail that Gaussian noise alone hardly produces).
     pub tail_fraction: f64,
-    /// [`smoothed_jump_share`] of the input: how much crease survives averaging.
+    /// [`jump_share`] of the input: how much crease survives averaging.
     pub feature_share: f64,
     /// True when `mean_jump / median_jump` says the noise is impulsive (few large jumps).
     pub impulsive: bool,
@@ -108,7 +108,7 @@ pub fn jump_statistics(magnitudes: &mut [f64]) -> (f64, f64) {
     (median, tail as f64 / magnitudes.len() as f64)
 }
 
-/// Averaging passes and jump threshold of the feature detector ([`smoothed_jump_share`]).
+/// Averaging passes and jump threshold of the feature detector ([`jump_share`]).
 pub const FEATURE_PASSES: usize = 8;
 pub const FEATURE_THRESHOLD: f64 = 0.3;
 
@@ -136,7 +136,7 @@ fn alpha_fitted(x: f64) -> f64 {
 ///   a generated cube; eq. 16 gives 0.8–1.2 x below x = 350); 0.7 x for impulsive noise;
 /// - r on smooth shapes: 0.05 below x = 350, the x ≥ 350 branch of eq. (17) from x = 500,
 ///   a linear blend between; on piecewise-flat shapes `0.075 / ν²` (ν the mean jump,
-///   clamped to [0.2, 1.3]); smooth and flat blended by [`smoothed_jump_share`] between 1.5%
+///   clamped to [0.2, 1.3]); smooth and flat blended by [`jump_share`] between 1.5%
 ///   and 3%. Large r keeps creases and staircases smooth surfaces (Sec. 5.1): the oracle's r
 ///   was ≈ 0.05–0.08 on bunny, 0.4–1.5 on fandisk.
 pub fn default_parameters(
@@ -210,7 +210,7 @@ pub fn estimate(
 
 /// `passes` rounds of replacing each face normal by the area-weighted, renormalised mean of
 /// itself and its neighbours across jump edges (respecting `σ_e`). Removes most of the
-/// noise; used to detect creases ([`smoothed_jump_share`]) and folded faces.
+/// noise; used to detect creases ([`jump_share`]) and folded faces.
 pub fn smooth_normals(
     topo: &crate::topology::Topology,
     areas: &[f64],
@@ -247,25 +247,10 @@ pub fn smooth_normals(
     n
 }
 
-/// Share of jump edges whose jump still exceeds `threshold` after `passes` rounds of
-/// averaging each face normal with its neighbours' (area-weighted, renormalised). Averaging
-/// removes most of the noise and keeps creases: a cheap sign of a piecewise-flat (CAD-like)
-/// surface. Linear in the mesh size.
-pub fn smoothed_jump_share(
-    topo: &crate::topology::Topology,
-    areas: &[f64],
-    normals: &[V3],
-    passes: usize,
-    threshold: f64,
-) -> f64 {
-    jump_share(
-        topo,
-        &smooth_normals(topo, areas, normals, passes),
-        threshold,
-    )
-}
-
-/// Share of jump edges of the field `n` whose jump exceeds `threshold`.
+/// Share of jump edges of the field `n` whose jump exceeds `threshold`. On the input normals
+/// after [`FEATURE_PASSES`] rounds of [`smooth_normals`], the share of edges whose jump still
+/// exceeds [`FEATURE_THRESHOLD`] tells how much crease survives averaging: a cheap sign of a
+/// piecewise-flat (CAD-like) surface.
 pub fn jump_share(topo: &crate::topology::Topology, n: &[V3], threshold: f64) -> f64 {
     let jumps = crate::operators::jump(topo, n);
     let count = jumps
