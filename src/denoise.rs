@@ -57,6 +57,8 @@ pub struct DenoiseOptions {
     pub r: Option<f64>,
     pub max_iterations: usize,
     pub eps: f64,
+    /// See [`FilterParams::reweight_iterations`].
+    pub reweight_iterations: usize,
     pub vertex_iterations: usize,
     pub solver: SolverKind,
     pub backend: Backend,
@@ -75,6 +77,7 @@ impl Default for DenoiseOptions {
             r: None,
             max_iterations: f.max_iterations,
             eps: f.eps,
+            reweight_iterations: f.reweight_iterations,
             vertex_iterations: 35,
             solver: f.solver,
             backend: Backend::Cpu,
@@ -112,6 +115,7 @@ impl DenoiseOptions {
             r,
             max_iterations: self.max_iterations,
             eps: self.eps,
+            reweight_iterations: self.reweight_iterations,
             solver: self.solver,
             cg_tolerance: self.cg_tolerance,
             cg_max_iterations: self.cg_max_iterations,
@@ -281,6 +285,8 @@ pub struct DenoiseReport {
     pub final_change: f64,
     pub cg_iterations: usize,
     pub cg_max_residual: f64,
+    /// ALM iterations that recomputed the weights (eq. 9) before they were fixed.
+    pub reweight_iterations: usize,
     pub vertex_iterations: usize,
     /// Seconds: preparing the mesh (topology, geometry, estimate).
     pub prepare_seconds: f64,
@@ -365,6 +371,7 @@ pub fn run(
         r,
         alpha_estimated: opts.alpha.is_none(),
         r_estimated: opts.r.is_none(),
+        reweight_iterations: opts.reweight_iterations,
         vertex_iterations: opts.vertex_iterations,
         ..Default::default()
     };

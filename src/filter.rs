@@ -19,6 +19,11 @@ use crate::solver::{CgSolver, CholeskySolver, NSolver, SolveStats, SolverKind, S
 use crate::topology::Topology;
 use rayon::prelude::*;
 
+/// Default of [`FilterParams::reweight_iterations`]: measured on the 21 inputs of
+/// `../shared/data` (README "Parameters"): 25, 30 and 40 all lowered the mean error against
+/// reweighting every iteration; 40 lowered it most.
+pub const REWEIGHT_ITERATIONS: usize = 40;
+
 /// Parameters of Algorithm 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilterParams {
@@ -30,6 +35,13 @@ pub struct FilterParams {
     pub max_iterations: usize,
     /// Stopping threshold ε on `‖N^k − N^{k−1}‖²_V` (the paper: 1e-5).
     pub eps: f64,
+    /// ALM iterations whose weights w_e (eq. 9) are recomputed from the current N (the
+    /// paper's Remark does so every iteration); after these the weights stay fixed. Not in
+    /// the paper: with the weights moving, the change `‖N^k − N^{k−1}‖²_V` of a mesh with
+    /// near-threshold edges oscillates around ε instead of falling, so the stopping iteration
+    /// (and the result) jumped with tiny changes of α or r; with them fixed the rest is a
+    /// convex weighted-TV problem whose ALM settles. `>= max_iterations` is the paper exactly.
+    pub reweight_iterations: usize,
     /// N-subproblem solver.
     pub solver: SolverKind,
     /// CG relative residual target per channel.
@@ -45,6 +57,7 @@ impl Default for FilterParams {
             r: 0.1,
             max_iterations: 70,
             eps: 1e-5,
+            reweight_iterations: REWEIGHT_ITERATIONS,
             solver: SolverKind::Cg,
             cg_tolerance: 1e-6,
             cg_max_iterations: 500,
@@ -69,6 +82,9 @@ impl FilterParams {
         }
         if self.max_iterations == 0 {
             return Err(Error::param("max-iters", "must be at least 1"));
+        }
+        if self.reweight_iterations == 0 {
+            return Err(Error::param("reweight-iters", "must be at least 1"));
         }
         if !(self.eps.is_finite() && self.eps >= 0.0) {
             return Err(Error::param(
@@ -205,6 +221,8 @@ pub struct AlmState {
     pub normals: Vec<V3>,
     pub lambda: Vec<V3>,
     pub p: Vec<V3>,
+    /// The weights w_e of the last iteration that recomputed them.
+    pub weights: Vec<f64>,
 }
 
 /// A stateful normal filter over one mesh: the system is assembled and the solver prepared
@@ -278,10 +296,12 @@ impl<'a> NormalFilter<'a> {
             normals: n_in.to_vec(),
             lambda: vec![[0.0; 3]; e],
             p: vec![[0.0; 3]; e],
+            weights: vec![0.0; e],
         }
     }
 
-    /// One ALM iteration in place; returns `‖N^k − N^{k−1}‖²_V` and the solve's stats.
+    /// ALM iteration `k` (from 0) in place; returns `‖N^k − N^{k−1}‖²_V` and the solve's
+    /// stats. The weights are recomputed while `k < reweight_iterations`.
     ///
     /// The same steps as [`rhs`], [`normalize`], [`operators::jump`], [`weights`], [`shrink`] and
     /// [`update_multiplier`] (which the GPU kernels are checked against), fused into one pass
@@ -290,9 +310,11 @@ impl<'a> NormalFilter<'a> {
         &mut self,
         n_in: &[V3],
         state: &mut AlmState,
-        first: bool,
+        k: usize,
     ) -> Result<(f64, SolveStats)> {
         let (alpha, r) = (self.params.alpha, self.params.r);
+        let first = k == 0;
+        let reweight = k < self.params.reweight_iterations;
         if self.fidelity.len() != n_in.len() {
             self.fidelity = n_in
                 .par_iter()
@@ -338,15 +360,19 @@ impl<'a> NormalFilter<'a> {
             .par_iter_mut()
             .with_min_len(1024)
             .zip(&mut state.lambda)
+            .zip(&mut state.weights)
             .zip(&topo.jump_edges)
-            .for_each(|((p, l), e)| {
+            .for_each(|(((p, l), w), e)| {
                 let (a, b) = (normals[e.faces[0] as usize], normals[e.faces[1] as usize]);
                 let j = [
                     a[0] - e.sign * b[0],
                     a[1] - e.sign * b[1],
                     a[2] - e.sign * b[2],
                 ];
-                *p = shrink_one(j, *l, weight(j), r);
+                if reweight {
+                    *w = weight(j);
+                }
+                *p = shrink_one(j, *l, *w, r);
                 for c in 0..3 {
                     l[c] += r * (p[c] - j[c]);
                 }
@@ -373,7 +399,7 @@ impl<'a> NormalFilter<'a> {
             ..Default::default()
         };
         for k in 0..self.params.max_iterations {
-            let (change, stats) = self.step(n_in, &mut state, k == 0)?;
+            let (change, stats) = self.step(n_in, &mut state, k)?;
             report.iterations = k + 1;
             report.final_change = change;
             report.cg_iterations += stats.iterations;

@@ -60,6 +60,10 @@ fn errors_name_the_file_exit_non_zero_and_write_nothing() {
             vec!["denoise", "data/part_noisy.obj", "--eps", "nan"],
             "eps",
         ),
+        (
+            vec!["denoise", "data/part_noisy.obj", "--reweight-iters", "0"],
+            "reweight-iters",
+        ),
     ];
     for (args, needle) in cases {
         let o = bin().args(&args).arg("-o").arg(&out).output().unwrap();

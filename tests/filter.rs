@@ -90,6 +90,41 @@ fn noisy_cube_is_recovered_with_flat_faces_and_sharp_edges() {
 }
 
 #[test]
+fn weights_are_fixed_after_the_reweight_iterations() {
+    use tvdenoise::filter::{self, FilterParams, NormalFilter};
+    let (_, noisy) = noisy_cube();
+    let problem = Problem::new(&noisy, "cube").unwrap();
+    let params = FilterParams {
+        alpha: problem.estimate.alpha,
+        r: problem.estimate.r,
+        reweight_iterations: 3,
+        ..FilterParams::default()
+    };
+    let (topo, geom) = (&problem.topology, &problem.geometry);
+    let mut f = NormalFilter::new(topo, geom, params).unwrap();
+    let mut state = f.initial_state(&problem.normals_in);
+    let fresh = |n: &[[f64; 3]]| filter::weights(&tvdenoise::operators::jump(topo, n));
+    let mut fixed = Vec::new();
+    for k in 0..6 {
+        f.step(&problem.normals_in, &mut state, k).unwrap();
+        if k < 3 {
+            // Recomputed from this iteration's normals (the paper's Remark).
+            assert_eq!(state.weights, fresh(&state.normals), "iteration {k}");
+            fixed = state.weights.clone();
+        } else {
+            assert_eq!(state.weights, fixed, "iteration {k}: the weights moved");
+        }
+    }
+    // The normals did move after the third iteration, so fresh weights would differ.
+    let moved = fresh(&state.normals)
+        .iter()
+        .zip(&fixed)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(moved > 1e-6, "{moved}");
+}
+
+#[test]
 fn cholesky_and_cg_agree() {
     let (_, noisy) = noisy_cube();
     let problem = Problem::new(&noisy, "cube").unwrap();

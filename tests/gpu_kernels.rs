@@ -75,12 +75,23 @@ fn real_mesh(name: &str) -> Option<Mesh> {
     Some(tvdenoise::mesh::io::read_mesh(&path).expect("readable mesh"))
 }
 
+/// The input's default α and r; the weights are recomputed in the first 2 ALM iterations
+/// only, so that the step-by-step comparison covers fixed weights too.
 fn params_for(problem: &Problem) -> FilterParams {
     FilterParams {
         alpha: problem.estimate.alpha,
         r: problem.estimate.r,
+        reweight_iterations: 2,
         ..FilterParams::default()
     }
+}
+
+fn max_abs_scalar(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }
 
 fn max_abs(a: &[V3], b: &[V3]) -> f64 {
@@ -392,13 +403,14 @@ fn check_kernels(ctx: &GpuContext, problem: &Problem, label: &str, opts: GpuOpti
         2e-5,
     );
 
-    // Three ALM iterations, step by step, vs the CPU filter with the CG solver.
+    // Four ALM iterations, step by step, vs the CPU filter with the CG solver; the weights
+    // are recomputed in the first two only (params_for), so the last two run on fixed ones.
     gpu.reset().unwrap();
     let mut cpu = NormalFilter::new(topo, geom, params).unwrap();
     let mut state = cpu.initial_state(&problem.normals_in);
-    for k in 0..3 {
-        let (c_gpu, _) = gpu.step(k == 0).unwrap();
-        let (c_cpu, _) = cpu.step(&problem.normals_in, &mut state, k == 0).unwrap();
+    for k in 0..4 {
+        let (c_gpu, _) = gpu.step(k).unwrap();
+        let (c_cpu, _) = cpu.step(&problem.normals_in, &mut state, k).unwrap();
         let n_gpu = gpu.read_face(FaceField::Normals).unwrap();
         let max_angle = n_gpu
             .iter()
@@ -411,6 +423,13 @@ fn check_kernels(ctx: &GpuContext, problem: &Problem, label: &str, opts: GpuOpti
         );
         assert!((c_gpu - c_cpu).abs() <= 1e-3 * c_cpu.abs() + 1e-9);
         report(label, "ALM normals (degrees)", max_angle, 0.01);
+        let w_gpu = gpu.read_weights().unwrap();
+        report(
+            label,
+            "ALM weights (fixed after 2)",
+            max_abs_scalar(&w_gpu, &state.weights),
+            1e-4,
+        );
     }
 }
 

@@ -27,6 +27,11 @@ pub struct MethodArgs {
     /// Stopping threshold ε on ‖N^k − N^{k−1}‖²_V (normalised mesh).
     #[arg(long, default_value_t = 1e-5, allow_negative_numbers = true)]
     pub eps: f64,
+    /// ALM iterations that recompute the weights w_e (eq. 9) from the current normals; they
+    /// stay fixed after. Not in the paper (it recomputes them every iteration: give the
+    /// --max-iters value for that); see README "Parameters".
+    #[arg(long = "reweight-iters", default_value_t = tvdenoise::filter::REWEIGHT_ITERATIONS)]
+    pub reweight_iters: usize,
     /// Sun et al. vertex-update iterations.
     #[arg(long = "vertex-iters", default_value_t = 35)]
     pub vertex_iters: usize,
@@ -40,7 +45,8 @@ pub struct MethodArgs {
     #[arg(long = "cg-tol", default_value_t = 1e-6)]
     pub cg_tol: f64,
     /// Turn off the fold repair (turning back folded input normals, unfolding triangles
-    /// after the vertex update): the paper's method exactly.
+    /// after the vertex update). With --reweight-iters equal to --max-iters: the paper's
+    /// method exactly.
     #[arg(long = "no-fold-repair")]
     pub no_fold_repair: bool,
 }
@@ -53,6 +59,7 @@ impl MethodArgs {
             r: self.r,
             max_iterations: self.max_iters,
             eps: self.eps,
+            reweight_iterations: self.reweight_iters,
             vertex_iterations: self.vertex_iters,
             solver: self.solver,
             backend: self.backend,
@@ -216,9 +223,10 @@ fn print_summary(s: &Summary) {
     );
     println!("backend: {}, solver: {}", r.backend, r.solver);
     println!(
-        "normal filter: {} iterations ({}), final ||N^k - N^(k-1)||^2_V = {:.3e}, {} CG iterations (max relative residual {:.1e})",
+        "normal filter: {} iterations ({}; weights recomputed in the first {}), final ||N^k - N^(k-1)||^2_V = {:.3e}, {} CG iterations (max relative residual {:.1e})",
         r.iterations,
         if r.converged { "converged" } else { "iteration cap" },
+        r.reweight_iterations.min(r.iterations),
         r.final_change,
         r.cg_iterations,
         r.cg_max_residual

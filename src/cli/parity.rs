@@ -149,8 +149,8 @@ pub fn run(args: Args) -> Result<()> {
     let k = args.k.min(args.max_iters);
     let (mut c_gpu, mut c_cpu) = (0.0, 0.0);
     for i in 0..k {
-        c_gpu = gpu.step(i == 0)?.0;
-        c_cpu = cpu.step(&problem.normals_in, &mut state, i == 0)?.0;
+        c_gpu = gpu.step(i)?.0;
+        c_cpu = cpu.step(&problem.normals_in, &mut state, i)?.0;
     }
     let n_gpu = gpu.read_face(FaceField::Normals)?;
     line(

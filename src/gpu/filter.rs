@@ -1297,18 +1297,23 @@ impl<'a> GpuFilter<'a> {
         ops.push(Op::Dispatch(Stage::Rhs));
     }
 
-    /// End of an ALM iteration, after the solve: steps 1 (normalise) to 5 (change).
-    fn record_alm_tail(&self, ops: &mut Vec<Op>) {
+    /// End of ALM iteration `k`, after the solve: steps 1 (normalise) to 5 (change). The
+    /// weights are recomputed while `k < reweight_iterations` and kept after (as
+    /// filter::NormalFilter::step).
+    fn record_alm_tail(&self, ops: &mut Vec<Op>, k: usize) {
+        let reweight = k < self.params.reweight_iterations;
         ops.extend(
             [
-                Stage::Normalize,
-                Stage::Jumps,
-                Stage::Weights,
-                Stage::Shrink,
-                Stage::Multiplier,
-                Stage::ChangePartial,
-                Stage::FinalChange,
+                Some(Stage::Normalize),
+                Some(Stage::Jumps),
+                reweight.then_some(Stage::Weights),
+                Some(Stage::Shrink),
+                Some(Stage::Multiplier),
+                Some(Stage::ChangePartial),
+                Some(Stage::FinalChange),
             ]
+            .into_iter()
+            .flatten()
             .map(Op::Dispatch),
         );
     }
@@ -1349,15 +1354,15 @@ impl<'a> GpuFilter<'a> {
         })
     }
 
-    /// One ALM iteration in place, unpipelined (as filter::NormalFilter::step): returns
-    /// `‖N^k − N^{k−1}‖²_V` and the solve's stats.
-    pub fn step(&self, first: bool) -> Result<(f64, SolveStats)> {
+    /// ALM iteration `k` (from 0) in place, unpipelined (as filter::NormalFilter::step):
+    /// returns `‖N^k − N^{k−1}‖²_V` and the solve's stats.
+    pub fn step(&self, k: usize) -> Result<(f64, SolveStats)> {
         let mut ops = Vec::new();
-        self.record_alm_start(&mut ops, first);
+        self.record_alm_start(&mut ops, k == 0);
         self.execute(&ops, None)?;
         let stats = self.solve()?;
         let mut ops = Vec::new();
-        self.record_alm_tail(&mut ops);
+        self.record_alm_tail(&mut ops, k);
         let steer = self.execute_steer(&ops)?;
         Ok((steer.total(SLOT_CHANGE), stats))
     }
@@ -1392,7 +1397,7 @@ impl<'a> GpuFilter<'a> {
             report.cg_max_residual = report.cg_max_residual.max(steer.relative_residual());
             let last = k + 1 == max;
             let mut ops = Vec::new();
-            self.record_alm_tail(&mut ops);
+            self.record_alm_tail(&mut ops, k);
             if !last {
                 // Speculative start of iteration k + 1; it first copies N^k into N_prev.
                 self.record_alm_start(&mut ops, false);
