@@ -1,7 +1,8 @@
 //! The parameter oracle: the best α and r for one noisy input against its ground truth.
 //!
 //! A coarse-to-fine search over log-spaced values of α and r around the input's default
-//! estimate: a coarse grid (factor 2 between neighbours), then two refinements (factors √2
+//! estimate: a coarse grid (factor 2 between neighbours; 7 × 7 unless a smaller radius is
+//! asked for), moved while its best lies on its edge, then two refinements (factors √2
 //! and ⁴√2) around the best point so far. Candidates of a round run in parallel; each run
 //! shares the prepared [`Problem`] (topology, geometry), so extra memory per concurrent
 //! run is the ALM state only.
@@ -96,15 +97,27 @@ pub fn evaluate(
     })
 }
 
-/// Runs the coarse-to-fine search. `base` supplies everything but α and r;
-/// `log(line)` receives one line per round.
+/// Default of `tune`'s `radius`: a 7 × 7 coarse grid, factors 1/8 to 8 around the default.
+pub const COARSE_RADIUS: i32 = 3;
+
+/// Runs the coarse-to-fine search. `base` supplies everything but α and r; the coarse
+/// grid spans `2^-radius ..= 2^radius` times the default in each of α and r
+/// ([`COARSE_RADIUS`]; 1 is a local search, for large meshes); `log(line)` receives one
+/// line per round.
 pub fn tune(
     noisy: &Mesh,
     clean: &Mesh,
     base: &DenoiseOptions,
     metric: TuneMetric,
+    radius: i32,
     log: &mut dyn FnMut(&str),
 ) -> Result<TuneResult> {
+    if !(1..=6).contains(&radius) {
+        return Err(Error::param(
+            "radius",
+            format!("must be 1 to 6, got {radius}"),
+        ));
+    }
     let problem = Problem::new(noisy, "noisy")?;
     let (a0, r0) = (problem.estimate.alpha, problem.estimate.r);
     let default = evaluate(&problem, noisy, clean, base, a0, r0, metric)?;
@@ -124,7 +137,7 @@ pub fn tune(
     };
     // Coarse grid (factor 2), moved while its best point lies on its edge (at most 4
     // times), then two refinements (factors √2 and ⁴√2) around the best point.
-    let mut rounds: Vec<(f64, i32)> = vec![(2.0, 3)];
+    let mut rounds: Vec<(f64, i32)> = vec![(2.0, radius)];
     let mut best = default;
     let mut round = 0;
     while round < rounds.len() {
@@ -168,7 +181,7 @@ pub fn tune(
             || best.r / cr > edge
             || cr / best.r > edge;
         if step == 2.0 && on_edge && round < 4 {
-            rounds.insert(round + 1, (2.0, 2));
+            rounds.insert(round + 1, (2.0, radius.min(2)));
         } else if step == 2.0 && rounds.len() == round + 1 {
             rounds.push((2f64.sqrt(), 1));
             rounds.push((2f64.powf(0.25), 1));

@@ -18,6 +18,10 @@ pub struct Args {
     /// Vertex-update iterations of each run.
     #[arg(long = "vertex-iters", default_value_t = 35)]
     pub vertex_iters: usize,
+    /// Half-width of the coarse grid in factors of 2 (3: 1/8 to 8 times the default α and
+    /// r; 1: a local search, 1/2 to 2, for large meshes).
+    #[arg(long, default_value_t = tvdenoise::tune::COARSE_RADIUS)]
+    pub radius: i32,
     /// Print the result (best, default, every sample) as JSON.
     #[arg(long)]
     pub json: bool,
@@ -31,7 +35,7 @@ pub fn run(args: Args) -> Result<()> {
         ..Default::default()
     };
     let quiet = args.json;
-    let res = tune(&noisy, &clean, &base, args.metric, &mut |l| {
+    let res = tune(&noisy, &clean, &base, args.metric, args.radius, &mut |l| {
         if !quiet {
             eprintln!("{l}");
         }

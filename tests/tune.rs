@@ -1,0 +1,69 @@
+//! The parameter oracle (`tvdenoise tune`) on a generated noisy cube.
+
+use tvdenoise::generate;
+use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
+use tvdenoise::tune::{tune, TuneMetric};
+use tvdenoise::DenoiseOptions;
+
+#[test]
+fn the_oracle_is_never_worse_than_the_default_and_searches_a_grid() {
+    let clean = generate::cube(10);
+    let noisy = add_noise(
+        &clean,
+        &NoiseOptions {
+            sigma: 0.3,
+            mode: NoiseMode::Normal,
+            fraction: 1.0,
+            seed: 7,
+        },
+    )
+    .unwrap();
+    let base = DenoiseOptions::default();
+    let mut lines = Vec::new();
+    let res = tune(&noisy, &clean, &base, TuneMetric::Msae, 1, &mut |l| {
+        lines.push(l.to_string())
+    })
+    .unwrap();
+    // The default is the first sample; the best is a sample and no sample beats it (E_v2 is
+    // NaN, not computed, for the msae metric, so samples are compared by α, r and MSAE).
+    let key = |s: &tvdenoise::tune::Sample| (s.alpha, s.r, s.msae_deg);
+    assert_eq!(key(&res.samples[0]), key(&res.default));
+    assert!(res.samples.iter().any(|s| key(s) == key(&res.best)));
+    assert!(res.best.msae_deg <= res.default.msae_deg);
+    for s in &res.samples {
+        assert!(
+            s.msae_deg.is_finite() && s.msae_deg >= res.best.msae_deg,
+            "{s:?}"
+        );
+    }
+    // A 3 × 3 coarse grid, then the √2 and ⁴√2 refinements: at least 4 rounds, no repeats.
+    assert!(lines.len() >= 3, "{lines:?}");
+    assert!(res.samples.len() >= 1 + 8 + 8, "{}", res.samples.len());
+    for (i, a) in res.samples.iter().enumerate() {
+        for b in &res.samples[i + 1..] {
+            assert!(a.alpha != b.alpha || a.r != b.r, "repeated sample {a:?}");
+        }
+    }
+    // Parameters were spread over factors of 2 around the default.
+    let spread = res
+        .samples
+        .iter()
+        .map(|s| s.alpha / res.default.alpha)
+        .fold(1.0, f64::max);
+    assert!(spread > 1.9, "{spread}");
+}
+
+#[test]
+fn a_bad_radius_is_refused() {
+    let clean = generate::cube(4);
+    let err = tune(
+        &clean,
+        &clean,
+        &DenoiseOptions::default(),
+        TuneMetric::Msae,
+        0,
+        &mut |_| {},
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("radius"), "{err}");
+}
