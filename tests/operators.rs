@@ -18,6 +18,20 @@ fn setup(mesh: &tvdenoise::Mesh) -> (Topology, Geometry) {
     (t, g)
 }
 
+/// Both sides of `(∇u, p)_Q = −(u, div p)_V` for random face and edge fields from `seed`.
+fn adjoint_sides(t: &Topology, g: &Geometry, seed: u64) -> (f64, f64) {
+    let mut s = seed;
+    let u: Vec<[f64; 3]> = (0..t.n_faces)
+        .map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)])
+        .collect();
+    let p: Vec<[f64; 3]> = (0..t.jump_edges.len())
+        .map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)])
+        .collect();
+    let lhs = inner_q(g, &jump(t, &u), &p);
+    let rhs = -inner_v(g, &u, &divergence(t, g, &p));
+    (lhs, rhs)
+}
+
 #[test]
 fn gradient_and_divergence_are_adjoint() {
     // (∇u, p)_Q = −(u, div p)_V for random u, p, on a closed and on an open mesh.
@@ -25,15 +39,7 @@ fn gradient_and_divergence_are_adjoint() {
     open.faces.truncate(open.faces.len() - 17);
     for mesh in [generate::cad_part(6), open] {
         let (t, g) = setup(&mesh);
-        let mut s = 7u64;
-        let u: Vec<[f64; 3]> = (0..t.n_faces)
-            .map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)])
-            .collect();
-        let p: Vec<[f64; 3]> = (0..t.jump_edges.len())
-            .map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)])
-            .collect();
-        let lhs = inner_q(&g, &jump(&t, &u), &p);
-        let rhs = -inner_v(&g, &u, &divergence(&t, &g, &p));
+        let (lhs, rhs) = adjoint_sides(&t, &g, 7);
         assert!(
             (lhs - rhs).abs() <= 1e-12 * lhs.abs().max(1.0),
             "{lhs} vs {rhs}"
@@ -51,15 +57,7 @@ fn adjoint_holds_with_flipped_faces() {
     }
     let (t, g) = setup(&mesh);
     assert!(t.n_inconsistent_edges > 0);
-    let mut s = 3u64;
-    let u: Vec<[f64; 3]> = (0..t.n_faces)
-        .map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)])
-        .collect();
-    let p: Vec<[f64; 3]> = (0..t.jump_edges.len())
-        .map(|_| [lcg(&mut s), lcg(&mut s), lcg(&mut s)])
-        .collect();
-    let lhs = inner_q(&g, &jump(&t, &u), &p);
-    let rhs = -inner_v(&g, &u, &divergence(&t, &g, &p));
+    let (lhs, rhs) = adjoint_sides(&t, &g, 3);
     assert!((lhs - rhs).abs() <= 1e-12 * lhs.abs().max(1.0));
 }
 
