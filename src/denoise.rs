@@ -216,12 +216,28 @@ impl Problem {
         );
         let feature_share =
             crate::params::jump_share(&topology, &smooth, crate::params::FEATURE_THRESHOLD);
+        let normal_spread = crate::params::normal_spread(&geometry.areas, &smooth);
+        // The erosion test costs 56 more averaging rounds; piecewise-flat shapes do not use it.
+        let erosion = (crate::params::flatness(normal_spread) < 1.0)
+            .then(|| crate::params::erosion(&topology, &geometry.areas, &normals_in, &smooth));
         let estimate = estimate(
-            topology.edges.len(),
-            tv,
-            total_length,
+            crate::params::InputStatistics {
+                n_edges: topology.edges.len(),
+                tv_energy: tv,
+                total_length,
+                n_jump_edges: topology.jump_edges.len(),
+                feature_share,
+                normal_spread,
+                erosion,
+                height_noise: crate::params::height_noise(
+                    &topology,
+                    &positions,
+                    &mesh.faces,
+                    &geometry.areas,
+                    &smooth,
+                ),
+            },
             &mut magnitudes,
-            feature_share,
         );
         drop(magnitudes);
         let mut n_folded_input = 0;

@@ -90,6 +90,19 @@ pub struct Estimate {
     pub tail_fraction: f64,
     /// [`jump_share`] of the input: how much crease survives averaging.
     pub feature_share: f64,
+    /// [`normal_spread`] of the averaged normals: near 0 for a few planes (CAD), ≈ 0.7 for a
+    /// scanned organic shape, ≈ 0.8–0.9 for a sphere.
+    pub normal_spread: f64,
+    /// [`erosion`] of the input: ≈ 0.5 where averaging removes only noise (a surface with no
+    /// detail at the scale of the noise), ≥ 0.7 where it also erodes detail. `None` where
+    /// not needed (piecewise-flat shapes).
+    pub erosion: Option<f64>,
+    /// How piecewise-flat the shape looks, 0..1 (from `normal_spread`).
+    pub flatness: f64,
+    /// How plain (free of detail) the shape looks, 0..1 (from `erosion`).
+    pub plainness: f64,
+    /// [`height_noise`] of the input: median and root mean square.
+    pub height_noise: (f64, f64),
     /// True when `mean_jump / median_jump` says the noise is impulsive (few large jumps).
     pub impulsive: bool,
     pub alpha: f64,
@@ -130,35 +143,107 @@ fn alpha_fitted(x: f64) -> f64 {
     }
 }
 
+/// What the default rule reads from the input besides `x` (see [`Estimate`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShapeClass {
+    /// Length-weighted mean jump ν of the noisy normals.
+    pub mean_jump: f64,
+    /// Impulsive noise (few large jumps).
+    pub impulsive: bool,
+    /// 0 smooth, 1 piecewise-flat (CAD-like).
+    pub flatness: f64,
+    /// 0 detailed, 1 free of detail at the noise's scale (a sphere).
+    pub plainness: f64,
+    /// [`height_noise`]: median and root mean square.
+    pub height_noise: (f64, f64),
+    /// [`normal_spread`].
+    pub normal_spread: f64,
+    /// Mean length h̄ of the jump edges (normalised frame).
+    pub mean_edge_length: f64,
+}
+
+fn smoothstep(t: f64) -> f64 {
+    let t = t.clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// [`normal_spread`] below this is fully piecewise-flat, above [`SPREAD_SMOOTH`] fully smooth
+/// (measured: fandisk 0.15–0.19, generated part 0.055–0.078, bunny and igea 0.69–0.74,
+/// spheres 0.75–0.89).
+const SPREAD_FLAT: f64 = 0.3;
+const SPREAD_SMOOTH: f64 = 0.5;
+/// [`erosion`] below this is fully plain, above [`EROSION_DETAIL`] fully detailed (measured:
+/// spheres 0.26–0.55, bunny 1.05–1.58, igea 0.70–1.26, generated part 0.98–1.21).
+const EROSION_PLAIN: f64 = 0.58;
+const EROSION_DETAIL: f64 = 0.66;
+
+/// Piecewise-flatness from [`normal_spread`].
+pub fn flatness(spread: f64) -> f64 {
+    1.0 - smoothstep((spread - SPREAD_FLAT) / (SPREAD_SMOOTH - SPREAD_FLAT))
+}
+
+/// Plainness from [`erosion`].
+pub fn plainness(erosion: f64) -> f64 {
+    1.0 - smoothstep((erosion - EROSION_PLAIN) / (EROSION_DETAIL - EROSION_PLAIN))
+}
+
+/// α and r for a surface free of detail (the oracle on generated spheres of 9k and 35k faces,
+/// Gaussian and impulsive noise: α 6–11, r 0.17–0.48, r/α 0.02–0.05): heavy smoothing.
+const ALPHA_PLAIN: f64 = 10.0;
+const R_PLAIN: f64 = 0.3;
+
+/// The CAD branch's α constants: `α = C · (spread / SPREAD_REF)^0.4 / (√h̄ · σ_h)`, σ_h the
+/// [`height_noise`] (median for Gaussian noise, root mean square for impulsive noise). Fitted
+/// on fandisk (7 inputs) and the generated part at 9k and 35k faces (6 inputs): the products
+/// `α_oracle √h̄ σ_h` were 4.1–4.3 on fandisk and 2.7–3.1 on the part, whose normals spread
+/// less (0.06–0.08 against 0.15–0.19).
+const CAD_ALPHA_GAUSSIAN: f64 = 3.4;
+const CAD_ALPHA_IMPULSIVE: f64 = 4.0;
+const SPREAD_REF: f64 = 0.11;
+const SPREAD_EXPONENT: f64 = 0.4;
+/// The CAD branch's r: `0.075 / ν²` clamped to this range (the oracle's r on the part was
+/// 0.67–1.08 with a flat optimum above 0.6; on fandisk 0.27–2.1).
+const CAD_R_MIN: f64 = 0.6;
+const CAD_R_MAX: f64 = 1.0;
+
 /// The default rule (see README "Parameters" for the measurements behind each constant):
-/// - α = max(eq. 16, c x) for Gaussian noise, c = 1.5 on smooth shapes and 1.25 on
-///   piecewise-flat ones (the oracle's α / x was 1.6 on bunny, 1.3–1.6 on fandisk and 1.0 on
-///   a generated cube; eq. 16 gives 0.8–1.2 x below x = 350); 0.7 x for impulsive noise;
-/// - r on smooth shapes: 0.05 below x = 350, the x ≥ 350 branch of eq. (17) from x = 500,
-///   a linear blend between; on piecewise-flat shapes `0.075 / ν²` (ν the mean jump,
-///   clamped to [0.2, 1.3]); smooth and flat blended by [`jump_share`] between 1.5%
-///   and 3%. Large r keeps creases and staircases smooth surfaces (Sec. 5.1): the oracle's r
-///   was ≈ 0.05–0.08 on bunny, 0.4–1.5 on fandisk.
-pub fn default_parameters(
-    x: f64,
-    mean_jump: f64,
-    impulsive: bool,
-    feature_share: f64,
-) -> (f64, f64) {
+/// - organic shapes (flatness 0): α = max(eq. 16, 1.5 x) for Gaussian noise (the oracle's
+///   α / x was 1.5–2.1 on bunny and igea; eq. 16 gives 0.8–1.2 x below x = 350), 0.7 x for
+///   impulsive noise; r = 0.05 below x = 350, the x ≥ 350 branch of eq. (17) from x = 500, a
+///   linear blend between (always 0.05 for impulsive noise): the oracle's r was 0.04–0.11 on
+///   bunny;
+/// - piecewise-flat shapes (flatness 1): α from the height noise and the mean edge length
+///   ([`CAD_ALPHA_GAUSSIAN`]): x reads the normal jumps, which isotropic noise inflates by its
+///   tangential part, so at the same σ it gave fandisk a 1.5× larger x than noise along the
+///   normals, where the oracle's α was nearly the same; r = `0.075 / ν²` in
+///   [[`CAD_R_MIN`], [`CAD_R_MAX`]]. Large r keeps creases and makes staircases on smooth
+///   surfaces (Sec. 5.1), which is why it must depend on the shape;
+/// - in between, log α and r are blended by [`ShapeClass::flatness`];
+/// - on smooth shapes free of detail ([`ShapeClass::plainness`]) α and r move (in log scale)
+///   towards [`ALPHA_PLAIN`], [`R_PLAIN`]: with nothing to keep, the oracle smooths hard.
+pub fn default_parameters(x: f64, shape: ShapeClass) -> (f64, f64) {
     let x = if x.is_finite() { x } else { 1e6 };
-    // How piecewise-flat the shape looks: 0 smooth, 1 CAD-like.
-    let t = ((feature_share - 0.015) / 0.015).clamp(0.0, 1.0);
-    let flat = t * t * (3.0 - 2.0 * t);
-    let alpha = if impulsive {
-        0.7 * x
+    let flat = shape.flatness.clamp(0.0, 1.0);
+    let nu = shape.mean_jump.max(1e-3);
+    let geometry_factor = (shape.normal_spread.max(1e-3) / SPREAD_REF).powf(SPREAD_EXPONENT)
+        / shape.mean_edge_length.max(1e-9).sqrt();
+    let (median, rms) = shape.height_noise;
+    let (organic, cad) = if shape.impulsive {
+        (
+            0.7 * x,
+            CAD_ALPHA_IMPULSIVE * geometry_factor / rms.max(1e-6),
+        )
     } else {
-        alpha_fitted(x).max((1.5 - 0.25 * flat) * x)
+        (
+            alpha_fitted(x).max(1.5 * x),
+            CAD_ALPHA_GAUSSIAN * geometry_factor / median.max(1e-6),
+        )
     };
-    let nu = mean_jump.max(1e-3);
-    let r_cad = (0.075 / (nu * nu)).clamp(0.2, 1.3);
-    // Smooth shapes: eq. (17) where it was fitted (x ≥ 500), 0.05 below 350 (bunny's oracle
-    // r was 0.03–0.08 there), a linear blend between; impulsive noise always 0.05.
-    let r_smooth = if impulsive {
+    let alpha = (organic.ln() * (1.0 - flat) + cad.ln() * flat)
+        .exp()
+        .max(1.0);
+    let r_cad = (0.075 / (nu * nu)).clamp(CAD_R_MIN, CAD_R_MAX);
+    let r_smooth = if shape.impulsive {
         R_SMOOTH_LOW
     } else {
         let w = ((x - X_FIT_MIN) / 150.0).clamp(0.0, 1.0);
@@ -166,45 +251,224 @@ pub fn default_parameters(
             + (r_eq17_upper(x.clamp(X_FIT_MIN, X_FIT_MAX)).max(R_SMOOTH_LOW) - R_SMOOTH_LOW) * w
     };
     let r = r_smooth + (r_cad - r_smooth) * flat;
-    (alpha.max(1.0), r)
+    // Plain shapes only where they are not piecewise-flat (a cube has no detail either, but
+    // its creases must be kept).
+    let p = shape.plainness.clamp(0.0, 1.0) * (1.0 - flat);
+    let mix = |a: f64, b: f64| (a.ln() * (1.0 - p) + b.ln() * p).exp();
+    (mix(alpha, ALPHA_PLAIN), mix(r, R_PLAIN))
 }
 
 /// r on smooth shapes below the fitted range of eq. (17), and for impulsive noise.
 const R_SMOOTH_LOW: f64 = 0.05;
 
+/// The noisy normals' statistics [`estimate`] reads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputStatistics {
+    pub n_edges: usize,
+    /// Vectorial TV of the noisy normals (eq. 6).
+    pub tv_energy: f64,
+    /// Σ of the jump edges' lengths.
+    pub total_length: f64,
+    /// Number of jump edges (interior edges with two faces).
+    pub n_jump_edges: usize,
+    pub feature_share: f64,
+    pub normal_spread: f64,
+    pub erosion: Option<f64>,
+    /// [`height_noise`] of the input: median and root mean square.
+    pub height_noise: (f64, f64),
+}
+
 /// Estimates α and r from the noisy normals' statistics.
-pub fn estimate(
-    n_edges: usize,
-    tv_energy: f64,
-    total_length: f64,
-    jump_magnitudes: &mut [f64],
-    feature_share: f64,
-) -> Estimate {
+pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate {
     let (median_jump, tail_fraction) = jump_statistics(jump_magnitudes);
-    let x = if tv_energy > 0.0 {
-        n_edges as f64 / tv_energy
+    let x = if stats.tv_energy > 0.0 {
+        stats.n_edges as f64 / stats.tv_energy
     } else {
         f64::INFINITY
     };
-    let mean_jump = if total_length > 0.0 {
-        tv_energy / total_length
+    let mean_jump = if stats.total_length > 0.0 {
+        stats.tv_energy / stats.total_length
     } else {
         0.0
     };
     let impulsive = median_jump > 0.0 && mean_jump / median_jump > IMPULSIVE_RATIO
         || median_jump == 0.0 && mean_jump > 0.0;
-    let (alpha, r) = default_parameters(x, mean_jump, impulsive, feature_share);
+    let shape = ShapeClass {
+        mean_jump,
+        impulsive,
+        flatness: flatness(stats.normal_spread),
+        plainness: stats.erosion.map_or(0.0, plainness),
+        height_noise: stats.height_noise,
+        normal_spread: stats.normal_spread,
+        mean_edge_length: if stats.n_jump_edges > 0 {
+            stats.total_length / stats.n_jump_edges as f64
+        } else {
+            0.0
+        },
+    };
+    let (alpha, r) = default_parameters(x, shape);
     Estimate {
         x,
-        tv_energy,
-        n_edges,
+        tv_energy: stats.tv_energy,
+        n_edges: stats.n_edges,
         mean_jump,
         median_jump,
         tail_fraction,
-        feature_share,
+        feature_share: stats.feature_share,
+        normal_spread: stats.normal_spread,
+        erosion: stats.erosion,
+        flatness: shape.flatness,
+        plainness: shape.plainness,
+        height_noise: stats.height_noise,
         impulsive,
         alpha,
         r,
+    }
+}
+
+/// A robust noise level from the vertex positions: the median over vertices of
+/// `|(c̄_v − p_v) · n_v| / h̄_v`, with `c̄_v` the mean of the vertex's neighbours (over its
+/// incident faces), `n_v` the area-weighted mean of the averaged face normals `smoothed` around
+/// it and `h̄_v` its mean edge length. It reads only the displacement along the surface normal,
+/// so tangential noise (which inflates the normal jumps ν without changing the surface much)
+/// does not count, and the median ignores the few vertices on creases. On fandisk, Gaussian
+/// noise along normals or isotropic, σ = 0.1 to 0.3, the oracle's α times `√h̄ ×` this level
+/// was 4.05–4.35 (the same product with ν instead ranged over 10.4–17.4). Returns the median
+/// and the root mean square (the latter for impulsive noise, where the median vertex did not
+/// move).
+pub fn height_noise(
+    topo: &crate::topology::Topology,
+    positions: &[V3],
+    faces: &[[u32; 3]],
+    areas: &[f64],
+    smoothed: &[V3],
+) -> (f64, f64) {
+    use rayon::prelude::*;
+    let mut ratios: Vec<f64> = (0..topo.n_vertices)
+        .into_par_iter()
+        .filter_map(|v| {
+            let p = positions[v];
+            let (mut nv, mut c, mut len, mut count) = ([0.0; 3], [0.0; 3], 0.0, 0.0);
+            for &f in topo.faces_of_vertex(v) {
+                let f = f as usize;
+                for k in 0..3 {
+                    nv[k] += areas[f] * smoothed[f][k];
+                }
+                for &w in &faces[f] {
+                    if w as usize != v {
+                        let q = positions[w as usize];
+                        for k in 0..3 {
+                            c[k] += q[k];
+                        }
+                        len += crate::operators::norm(crate::operators::sub(q, p));
+                        count += 1.0;
+                    }
+                }
+            }
+            let l = crate::operators::norm(nv);
+            if count == 0.0
+                || l.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+                || len.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+            {
+                return None;
+            }
+            let d = [
+                c[0] / count - p[0],
+                c[1] / count - p[1],
+                c[2] / count - p[2],
+            ];
+            Some((crate::operators::dot(d, nv) / l).abs() / (len / count))
+        })
+        .collect();
+    if ratios.is_empty() {
+        return (0.0, 0.0);
+    }
+    let rms = (ratios.iter().map(|r| r * r).sum::<f64>() / ratios.len() as f64).sqrt();
+    let mid = ratios.len() / 2;
+    let (_, m, _) = ratios.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    (*m, rms)
+}
+
+/// Cube-map resolution of [`normal_spread`]'s histogram: 6 × 12 × 12 bins (≈ 7° each).
+pub const SPREAD_BINS: usize = 12;
+
+/// How evenly the normals `n` cover the sphere of directions: the exponential of the
+/// area-weighted entropy of their histogram over a cube map of 6 × [`SPREAD_BINS`]² bins,
+/// divided by the number of bins. A shape made of a few planes fills a few bins (≈ 0.05–0.2
+/// after averaging away the noise), a scanned organic shape ≈ 0.7, a sphere ≈ 0.8–0.9; unlike
+/// the crease share it does not depend on the resolution.
+pub fn normal_spread(areas: &[f64], n: &[V3]) -> f64 {
+    let res = SPREAD_BINS;
+    let mut bins = vec![0.0f64; 6 * res * res];
+    let mut total = 0.0;
+    for (&a, v) in areas.iter().zip(n) {
+        let ax = if v[0].abs() >= v[1].abs() && v[0].abs() >= v[2].abs() {
+            0
+        } else if v[1].abs() >= v[2].abs() {
+            1
+        } else {
+            2
+        };
+        let m = v[ax].abs();
+        if m == 0.0 || a.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            continue;
+        }
+        let cell = |c: f64| (((c / m + 1.0) * 0.5 * res as f64) as usize).min(res - 1);
+        let side = ax * 2 + usize::from(v[ax] > 0.0);
+        bins[(side * res + cell(v[(ax + 1) % 3])) * res + cell(v[(ax + 2) % 3])] += a;
+        total += a;
+    }
+    if total <= 0.0 {
+        return 0.0;
+    }
+    let entropy: f64 = bins
+        .iter()
+        .filter(|&&b| b > 0.0)
+        .map(|&b| {
+            let p = b / total;
+            -p * p.ln()
+        })
+        .sum();
+    entropy.exp() / bins.len() as f64
+}
+
+/// Averaging passes at which [`erosion`] reads the residual (after the first
+/// [`FEATURE_PASSES`]).
+pub const EROSION_PASSES: [usize; 3] = [16, 32, 64];
+
+/// Whether neighbour averaging erodes detail or only removes noise. With `R(k)` the
+/// area-weighted mean of `‖S^k N − N‖²` (`S^k`: k rounds of [`smooth_normals`]), returns
+/// `(R(64) − R(32)) / (R(32) − R(16))`. On pure noise the residual noise after k rounds
+/// falls as 1/k, so `R` approaches its limit (the noise variance) and the ratio is 0.5;
+/// where averaging also flattens the shape's own detail, `R` keeps growing and the ratio is
+/// ≥ 0.7. `smoothed` is `n` after [`FEATURE_PASSES`] rounds.
+pub fn erosion(topo: &crate::topology::Topology, areas: &[f64], n: &[V3], smoothed: &[V3]) -> f64 {
+    use rayon::prelude::*;
+    let residual = |s: &[V3]| -> f64 {
+        s.par_iter()
+            .zip(n)
+            .zip(areas)
+            .map(|((a, b), w)| {
+                let d = crate::operators::sub(*a, *b);
+                w * crate::operators::dot(d, d)
+            })
+            .sum()
+    };
+    let mut done = FEATURE_PASSES;
+    let mut s = smoothed.to_vec();
+    let mut r = [0.0; 3];
+    for (slot, &k) in r.iter_mut().zip(&EROSION_PASSES) {
+        s = smooth_normals(topo, areas, &s, k - done);
+        done = k;
+        *slot = residual(&s);
+    }
+    let (d1, d2) = (r[1] - r[0], r[2] - r[1]);
+    if d1 > 0.0 {
+        d2 / d1
+    } else if d2 > 0.0 {
+        f64::INFINITY
+    } else {
+        0.5
     }
 }
 

@@ -1,0 +1,227 @@
+//! The default rule's shape statistics (normal spread, erosion, height noise) and the rule's
+//! classes, on generated meshes whose shape and noise are known.
+
+use tvdenoise::denoise::Problem;
+use tvdenoise::generate;
+use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
+use tvdenoise::params::{default_parameters, normal_spread, ShapeClass};
+use tvdenoise::Mesh;
+
+fn noisy(mesh: &Mesh, sigma: f64, mode: NoiseMode, seed: u64) -> Mesh {
+    add_noise(
+        mesh,
+        &NoiseOptions {
+            sigma,
+            mode,
+            fraction: 0.1,
+            seed,
+        },
+    )
+    .expect("noise")
+}
+
+fn estimate(mesh: &Mesh) -> tvdenoise::params::Estimate {
+    Problem::new(mesh, "test").expect("problem").estimate
+}
+
+/// A unit sphere with radial bumps a few edges wide: smooth, but full of detail.
+fn bumpy_sphere(n: usize) -> Mesh {
+    let mut m = generate::sphere(n);
+    for p in &mut m.positions {
+        let b = 1.0 + 0.04 * (9.0 * p[0]).sin() * (9.0 * p[1]).sin() * (9.0 * p[2]).sin();
+        *p = [p[0] * b, p[1] * b, p[2] * b];
+    }
+    m
+}
+
+#[test]
+fn normal_spread_counts_planes_not_faces() {
+    // A clean cube: six normals, six bins of 864.
+    let cube = generate::cube(10);
+    let t = tvdenoise::topology::Topology::new(cube.n_vertices(), &cube.faces);
+    let g = tvdenoise::operators::Geometry::new(&t, &cube.positions, &cube.faces);
+    let s = normal_spread(&g.areas, &g.normals);
+    assert!((s - 6.0 / 864.0).abs() < 1e-9, "cube spread {s}");
+    // The same at 4× the faces: the measure does not scale with the resolution.
+    let fine = generate::cube(20);
+    let t = tvdenoise::topology::Topology::new(fine.n_vertices(), &fine.faces);
+    let g = tvdenoise::operators::Geometry::new(&t, &fine.positions, &fine.faces);
+    assert!((normal_spread(&g.areas, &g.normals) - s).abs() < 1e-9);
+    // A sphere fills most bins.
+    let sphere = generate::sphere(24);
+    let t = tvdenoise::topology::Topology::new(sphere.n_vertices(), &sphere.faces);
+    let g = tvdenoise::operators::Geometry::new(&t, &sphere.positions, &sphere.faces);
+    let s = normal_spread(&g.areas, &g.normals);
+    assert!(s > 0.6, "sphere spread {s}");
+    // Nothing to count.
+    assert_eq!(normal_spread(&[], &[]), 0.0);
+}
+
+#[test]
+fn noisy_cad_shapes_are_flat_and_smooth_ones_are_not() {
+    for (name, mesh) in [
+        ("cube", generate::cube(24)),
+        ("part", generate::cad_part(16)),
+    ] {
+        for mode in [
+            NoiseMode::Normal,
+            NoiseMode::Isotropic,
+            NoiseMode::Impulsive,
+        ] {
+            let e = estimate(&noisy(&mesh, 0.3, mode, 3));
+            assert!(
+                e.flatness > 0.99,
+                "{name} {mode:?}: flatness {}",
+                e.flatness
+            );
+            assert!(
+                e.erosion.is_none(),
+                "{name}: erosion computed for a flat shape"
+            );
+            assert!((0.6..=1.0).contains(&e.r), "{name} {mode:?}: r {}", e.r);
+        }
+    }
+    let e = estimate(&noisy(&generate::sphere(24), 0.2, NoiseMode::Normal, 3));
+    assert!(e.flatness < 0.01, "sphere flatness {}", e.flatness);
+}
+
+#[test]
+fn erosion_tells_noise_from_detail() {
+    // On a sphere, averaging removes only noise: R(k) levels off and the ratio is ≈ 0.5.
+    for (sigma, mode) in [(0.2, NoiseMode::Normal), (0.3, NoiseMode::Isotropic)] {
+        let e = estimate(&noisy(&generate::sphere(32), sigma, mode, 5));
+        let g = e.erosion.expect("erosion on a smooth shape");
+        assert!(g < 0.58, "sphere {mode:?}: erosion {g}");
+        assert!(e.plainness > 0.99);
+        // Plain shapes are smoothed hard: α and r of the sphere's oracle.
+        assert!(
+            (e.alpha - 10.0).abs() < 0.5 && (e.r - 0.3).abs() < 0.02,
+            "{e:?}"
+        );
+    }
+    // The same sphere with bumps a few edges wide: averaging keeps eroding them.
+    let e = estimate(&noisy(&bumpy_sphere(32), 0.2, NoiseMode::Normal, 5));
+    let g = e.erosion.expect("erosion on a smooth shape");
+    assert!(g > 0.66, "bumpy sphere: erosion {g}");
+    assert!(e.plainness < 0.01);
+    assert!(e.alpha > 100.0, "detail must be kept: α {}", e.alpha);
+}
+
+#[test]
+fn height_noise_reads_the_normal_displacement_in_every_mode() {
+    let cube = generate::cube(24);
+    let level = |sigma: f64, mode: NoiseMode| estimate(&noisy(&cube, sigma, mode, 9)).height_noise;
+    let (m1, _) = level(0.1, NoiseMode::Normal);
+    let (m3, _) = level(0.3, NoiseMode::Normal);
+    // Gaussian: the umbrella offset has std ≈ σ √(1 + 1/6); its median 0.674 of that.
+    assert!(
+        (0.6 * 0.3..0.9 * 0.3).contains(&m3),
+        "median at σ = 0.3: {m3}"
+    );
+    assert!(
+        (0.6 * 0.1..0.9 * 0.1).contains(&m1),
+        "median at σ = 0.1: {m1}"
+    );
+    // Near proportional (measured 2.67: the averaged normal it projects on is itself noisy).
+    assert!(
+        (2.4..3.3).contains(&(m3 / m1)),
+        "not proportional: {m1} {m3}"
+    );
+    // Isotropic noise of the same σ moves vertices along the normal just as much; the normal
+    // jumps ν it makes are larger, the height noise is not.
+    let (mi, _) = level(0.3, NoiseMode::Isotropic);
+    assert!(
+        (mi / m3 - 1.0).abs() < 0.15,
+        "isotropic {mi} vs normal {m3}"
+    );
+    let nu = |mode| estimate(&noisy(&cube, 0.3, mode, 9)).mean_jump;
+    assert!(nu(NoiseMode::Isotropic) > 1.15 * nu(NoiseMode::Normal));
+    // Impulsive noise: most vertices stay, the median is small, the rms is not.
+    let (med, rms) = level(0.5, NoiseMode::Impulsive);
+    assert!(med < 0.5 * rms, "impulsive median {med} rms {rms}");
+    // A clean cube: none on its faces (the median); only the crease vertices are off their
+    // neighbours' mean.
+    let (m0, r0) = estimate(&cube).height_noise;
+    assert!(m0 < 1e-9, "clean median {m0}");
+    assert!(r0 > 0.0 && r0 < rms, "clean rms {r0}");
+}
+
+#[test]
+fn the_rule_blends_its_classes_continuously() {
+    let base = ShapeClass {
+        mean_jump: 0.4,
+        impulsive: false,
+        flatness: 0.0,
+        plainness: 0.0,
+        height_noise: (0.15, 0.22),
+        normal_spread: 0.3,
+        mean_edge_length: 0.015,
+    };
+    let x = 200.0;
+    let organic = default_parameters(x, base);
+    let cad = default_parameters(
+        x,
+        ShapeClass {
+            flatness: 1.0,
+            ..base
+        },
+    );
+    let half = default_parameters(
+        x,
+        ShapeClass {
+            flatness: 0.5,
+            ..base
+        },
+    );
+    // Organic: α = 1.5 x below x = 350, r = 0.05.
+    assert!((organic.0 - 300.0).abs() < 1e-9 && (organic.1 - 0.05).abs() < 1e-12);
+    // CAD: r from ν in [0.6, 1], α from the height noise.
+    assert!((cad.1 - 0.6).abs() < 1e-12);
+    let expect = 3.4 * (0.3f64 / 0.11).powf(0.4) / (0.015f64.sqrt() * 0.15);
+    assert!((cad.0 / expect - 1.0).abs() < 1e-9, "{} vs {expect}", cad.0);
+    // Halfway: α halfway in log scale, r halfway.
+    assert!((half.0 - (organic.0 * cad.0).sqrt()).abs() < 1e-6 * half.0);
+    assert!((half.1 - 0.5 * (organic.1 + cad.1)).abs() < 1e-12);
+    // Plainness is ignored on flat shapes (creases are kept) and wins on smooth ones.
+    let plain_cad = default_parameters(
+        x,
+        ShapeClass {
+            flatness: 1.0,
+            plainness: 1.0,
+            ..base
+        },
+    );
+    assert_eq!(plain_cad, cad);
+    let plain = default_parameters(
+        x,
+        ShapeClass {
+            plainness: 1.0,
+            ..base
+        },
+    );
+    assert!((plain.0 - 10.0).abs() < 1e-9 && (plain.1 - 0.3).abs() < 1e-12);
+    // Degenerate statistics never give a non-finite or non-positive parameter.
+    for s in [
+        ShapeClass {
+            mean_jump: 0.0,
+            height_noise: (0.0, 0.0),
+            normal_spread: 0.0,
+            mean_edge_length: 0.0,
+            flatness: 1.0,
+            ..base
+        },
+        ShapeClass {
+            impulsive: true,
+            flatness: 0.3,
+            ..base
+        },
+    ] {
+        for x in [0.0, 1.0, 1e4, f64::INFINITY] {
+            let (a, r) = default_parameters(x, s);
+            assert!(
+                a.is_finite() && a > 0.0 && r.is_finite() && r > 0.0,
+                "{s:?} x={x}"
+            );
+        }
+    }
+}
