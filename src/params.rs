@@ -7,11 +7,14 @@
 //! the same frame and the result is mapped back, so the output is in the input's frame.
 //!
 //! # Default α and r
-//! Both are estimated from `x = E / tvEnergy`, `E` being the number of edges and `tvEnergy`
-//! the vectorial TV (eq. 6) of the noisy face normals on the normalised mesh.
-//! α follows eq. (16). For r, the printed x ≤ 350 branch of eq. (17) is negative for every
-//! x > 0 (NOTES.md), so the x ≥ 350 branch is used for every x, clamped to stay positive;
-//! see README "Parameters" for the measurements behind this rule.
+//! Estimated from the noisy input alone ([`estimate`], [`default_parameters`]): `x = E /
+//! tvEnergy` (`E` the number of edges, `tvEnergy` the vectorial TV of eq. 6 of the noisy
+//! normals on the normalised mesh) as in eqs. (16)/(17), plus three statistics that tell what
+//! kind of surface it is: the [`normal_spread`] (piecewise-flat or smooth), the [`erosion`]
+//! (detail or only noise) and the [`height_noise`] (the noise across the surface, which sets
+//! α on piecewise-flat shapes). For r, the printed x ≤ 350 branch of eq. (17) is negative for
+//! every x > 0 (NOTES.md), so only the x ≥ 350 branch is used. See README "Parameters" for
+//! the measurements behind every constant.
 
 use crate::operators::V3;
 
@@ -189,22 +192,22 @@ pub fn plainness(erosion: f64) -> f64 {
 
 /// α and r for a surface free of detail (the oracle on generated spheres of 9k and 35k faces,
 /// Gaussian and impulsive noise: α 6–11, r 0.17–0.48, r/α 0.02–0.05): heavy smoothing.
-const ALPHA_PLAIN: f64 = 10.0;
-const R_PLAIN: f64 = 0.3;
+pub const ALPHA_PLAIN: f64 = 10.0;
+pub const R_PLAIN: f64 = 0.3;
 
 /// The CAD branch's α constants: `α = C · (spread / SPREAD_REF)^0.4 / (√h̄ · σ_h)`, σ_h the
 /// [`height_noise`] (median for Gaussian noise, root mean square for impulsive noise). Fitted
 /// on fandisk (7 inputs) and the generated part at 9k and 35k faces (6 inputs): the products
 /// `α_oracle √h̄ σ_h` were 4.1–4.3 on fandisk and 2.7–3.1 on the part, whose normals spread
 /// less (0.06–0.08 against 0.15–0.19).
-const CAD_ALPHA_GAUSSIAN: f64 = 3.4;
-const CAD_ALPHA_IMPULSIVE: f64 = 4.0;
-const SPREAD_REF: f64 = 0.11;
-const SPREAD_EXPONENT: f64 = 0.4;
+pub const CAD_ALPHA_GAUSSIAN: f64 = 3.4;
+pub const CAD_ALPHA_IMPULSIVE: f64 = 4.0;
+pub const SPREAD_REF: f64 = 0.11;
+pub const SPREAD_EXPONENT: f64 = 0.4;
 /// The CAD branch's r: `0.075 / ν²` clamped to this range (the oracle's r on the part was
 /// 0.67–1.08 with a flat optimum above 0.6; on fandisk 0.27–2.1).
-const CAD_R_MIN: f64 = 0.6;
-const CAD_R_MAX: f64 = 1.0;
+pub const CAD_R_MIN: f64 = 0.6;
+pub const CAD_R_MAX: f64 = 1.0;
 
 /// The default rule (see README "Parameters" for the measurements behind each constant):
 /// - organic shapes (flatness 0): α = max(eq. 16, 1.5 x) for Gaussian noise (the oracle's

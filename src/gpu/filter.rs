@@ -4,7 +4,7 @@
 //! of `A = α S + r Dᵀ L D`, the ALM and CG state), one pipeline per row of the binding table
 //! ([`super::kernels::KERNELS`]) and one bind group per [`Stage`]. The iteration then only
 //! records dispatches; all map/poll/readback goes through one function,
-//! [`GpuFilter::execute`].
+//! `GpuFilter::execute`.
 //!
 //! # What is read back inside the loop
 //! Only the [`Steer`] buffer (240 bytes): the CG step lengths α_c, β_c and the per-channel
@@ -81,7 +81,7 @@ impl Default for GpuOptions {
     }
 }
 
-/// Face fields (one vec4<f32> per face on the GPU, xyz used).
+/// Face fields (one `vec4<f32>` per face on the GPU, xyz used).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum FaceField {
     /// The current normals N (also the CG unknown x).
@@ -104,10 +104,10 @@ pub enum FaceField {
     Centroids,
 }
 
-/// Jump-edge fields (one vec4<f32> per row of `D`).
+/// Jump-edge fields (one `vec4<f32>` per row of `D`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum EdgeField {
-    /// The jumps [N]_e.
+    /// The jumps `[N]_e`.
     Jumps,
     /// The multiplier λ.
     Lambda,
