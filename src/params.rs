@@ -208,6 +208,12 @@ pub const SPREAD_EXPONENT: f64 = 0.4;
 /// 0.67–1.08 with a flat optimum above 0.6; on fandisk 0.27–2.1).
 pub const CAD_R_MIN: f64 = 0.6;
 pub const CAD_R_MAX: f64 = 1.0;
+/// The CAD branch's r for impulsive noise (whose few large jumps make ν small, so the clamp
+/// above would always give 1.0). At r = 1 fandisk's run stops by the ε test at iteration
+/// 20–25, before the weights are held, and the result jumped by up to 6.6% with 5% changes
+/// of α or r; at 0.7 it runs past iteration 40 and moves by under 2.5% (MSAE 1.56–1.60°
+/// against 1.50–1.60°); the part's oracle r was 0.71–0.84.
+pub const CAD_R_IMPULSIVE: f64 = 0.7;
 
 /// The default rule (see README "Parameters" for the measurements behind each constant):
 /// - organic shapes (flatness 0): α = max(eq. 16, 1.5 x) for Gaussian noise (the oracle's
@@ -219,7 +225,7 @@ pub const CAD_R_MAX: f64 = 1.0;
 ///   ([`CAD_ALPHA_GAUSSIAN`]): x reads the normal jumps, which isotropic noise inflates by its
 ///   tangential part, so at the same σ it gave fandisk a 1.5× larger x than noise along the
 ///   normals, where the oracle's α was nearly the same; r = `0.075 / ν²` in
-///   [[`CAD_R_MIN`], [`CAD_R_MAX`]]. Large r keeps creases and makes staircases on smooth
+///   [[`CAD_R_MIN`], [`CAD_R_MAX`]] for Gaussian noise, [`CAD_R_IMPULSIVE`] for impulsive noise. Large r keeps creases and makes staircases on smooth
 ///   surfaces (Sec. 5.1), which is why it must depend on the shape;
 /// - in between, log α and r are blended by [`ShapeClass::flatness`];
 /// - on smooth shapes free of detail ([`ShapeClass::plainness`]) α and r move (in log scale)
@@ -245,7 +251,11 @@ pub fn default_parameters(x: f64, shape: ShapeClass) -> (f64, f64) {
     let alpha = (organic.ln() * (1.0 - flat) + cad.ln() * flat)
         .exp()
         .max(1.0);
-    let r_cad = (0.075 / (nu * nu)).clamp(CAD_R_MIN, CAD_R_MAX);
+    let r_cad = if shape.impulsive {
+        CAD_R_IMPULSIVE
+    } else {
+        (0.075 / (nu * nu)).clamp(CAD_R_MIN, CAD_R_MAX)
+    };
     let r_smooth = if shape.impulsive {
         R_SMOOTH_LOW
     } else {
