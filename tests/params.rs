@@ -225,3 +225,36 @@ fn the_rule_blends_its_classes_continuously() {
         }
     }
 }
+
+/// The rule against the oracle (a local `tune`, factors 1/2 to 2) on generated shapes of each
+/// class: the default must be within 15% of the best MSAE found (measured: sphere 1.10, part
+/// with isotropic noise 1.04, part with impulsive noise 1.05; the rule of the previous version
+/// gave the sphere 3–9× its oracle's error).
+#[test]
+fn the_default_is_near_the_oracle_on_each_class() {
+    use tvdenoise::tune::{tune, TuneMetric};
+    let cases = [
+        ("sphere", generate::sphere(24), 0.2, NoiseMode::Normal),
+        ("part", generate::cad_part(16), 0.2, NoiseMode::Isotropic),
+        ("part", generate::cad_part(16), 0.5, NoiseMode::Impulsive),
+    ];
+    for (name, clean, sigma, mode) in cases {
+        let noisy = noisy(&clean, sigma, mode, 5);
+        let res = tune(
+            &noisy,
+            &clean,
+            &tvdenoise::DenoiseOptions::default(),
+            TuneMetric::Msae,
+            1,
+            &mut |_| {},
+        )
+        .expect("tune");
+        let ratio = res.default.msae_deg / res.best.msae_deg;
+        assert!(
+            ratio < 1.15,
+            "{name} {mode:?}: default {:.3}° vs oracle {:.3}° ({ratio:.3})",
+            res.default.msae_deg,
+            res.best.msae_deg
+        );
+    }
+}
