@@ -112,6 +112,19 @@ pub struct Estimate {
     pub r: f64,
 }
 
+impl Estimate {
+    /// What the rule took the surface for, in words (the class with the larger weight).
+    pub fn surface(&self) -> &'static str {
+        if self.flatness >= 0.5 {
+            "piecewise-flat (CAD-like)"
+        } else if self.plainness >= 0.5 {
+            "smooth, free of detail"
+        } else {
+            "smooth with detail (organic)"
+        }
+    }
+}
+
 /// Median and tail share of the jump magnitudes (see [`Estimate`]).
 pub fn jump_statistics(magnitudes: &mut [f64]) -> (f64, f64) {
     if magnitudes.is_empty() {

@@ -36,6 +36,19 @@ fn denoises_the_default_input_and_reports_json() {
         .unwrap()
         .msae_deg;
     assert!(after < 2.0 && before > 15.0, "MSAE {before} -> {after}");
+    // The estimate says what the surface was taken for and why.
+    assert_eq!(v["estimate"]["flatness"], 1.0);
+    assert!(v["estimate"]["erosion"].is_null());
+    let o = bin()
+        .args(["denoise", "data/part_noisy.obj", "--force", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("surface: piecewise-flat (CAD-like)") && text.contains("Gaussian noise"),
+        "{text}"
+    );
 }
 
 #[test]

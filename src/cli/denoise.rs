@@ -221,6 +221,19 @@ fn print_summary(s: &Summary) {
         r.r,
         src(r.r_estimated)
     );
+    if let Some(e) = &r.estimate {
+        println!(
+            "surface: {} (flatness {:.2} from normal spread {:.3}, plainness {:.2} from erosion {}), {} noise, height noise {:.3} (median) / {:.3} (rms) of the edge length",
+            e.surface(),
+            e.flatness,
+            e.normal_spread,
+            e.plainness,
+            e.erosion.map_or("not needed".to_string(), |g| format!("{g:.3}")),
+            if e.impulsive { "impulsive" } else { "Gaussian" },
+            e.height_noise.0,
+            e.height_noise.1
+        );
+    }
     println!("backend: {}, solver: {}", r.backend, r.solver);
     println!(
         "normal filter: {} iterations ({}; weights recomputed in the first {}), final ||N^k - N^(k-1)||^2_V = {:.3e}, {} CG iterations (max relative residual {:.1e})",
