@@ -219,7 +219,7 @@ impl Problem {
         let normal_spread = crate::params::normal_spread(&geometry.areas, &smooth);
         // The erosion test costs 56 more averaging rounds; piecewise-flat shapes do not use it.
         let erosion = (crate::params::flatness(normal_spread) < 1.0)
-            .then(|| crate::params::erosion(&topology, &geometry.areas, &normals_in, &smooth));
+            .then(|| crate::params::erosion(&topology, &geometry, &normals_in, &smooth));
         let estimate = estimate(
             crate::params::InputStatistics {
                 n_edges: topology.edges.len(),

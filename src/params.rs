@@ -468,25 +468,19 @@ pub const EROSION_PASSES: [usize; 3] = [16, 32, 64];
 /// falls as 1/k, so `R` approaches its limit (the noise variance) and the ratio is 0.5;
 /// where averaging also flattens the shape's own detail, `R` keeps growing and the ratio is
 /// ≥ 0.7. `smoothed` is `n` after [`FEATURE_PASSES`] rounds.
-pub fn erosion(topo: &crate::topology::Topology, areas: &[f64], n: &[V3], smoothed: &[V3]) -> f64 {
-    use rayon::prelude::*;
-    let residual = |s: &[V3]| -> f64 {
-        s.par_iter()
-            .zip(n)
-            .zip(areas)
-            .map(|((a, b), w)| {
-                let d = crate::operators::sub(*a, *b);
-                w * crate::operators::dot(d, d)
-            })
-            .sum()
-    };
+pub fn erosion(
+    topo: &crate::topology::Topology,
+    geom: &crate::operators::Geometry,
+    n: &[V3],
+    smoothed: &[V3],
+) -> f64 {
     let mut done = FEATURE_PASSES;
     let mut s = smoothed.to_vec();
     let mut r = [0.0; 3];
     for (slot, &k) in r.iter_mut().zip(&EROSION_PASSES) {
-        s = smooth_normals(topo, areas, &s, k - done);
+        s = smooth_normals(topo, &geom.areas, &s, k - done);
         done = k;
-        *slot = residual(&s);
+        *slot = crate::operators::dist2_v(geom, &s, n);
     }
     let (d1, d2) = (r[1] - r[0], r[2] - r[1]);
     if d1 > 0.0 {

@@ -34,24 +34,22 @@ fn bumpy_sphere(n: usize) -> Mesh {
     m
 }
 
+/// [`normal_spread`] of a mesh's own (unaveraged) face normals.
+fn spread_of(m: &Mesh) -> f64 {
+    let t = tvdenoise::topology::Topology::new(m.n_vertices(), &m.faces);
+    let g = tvdenoise::operators::Geometry::new(&t, &m.positions, &m.faces);
+    normal_spread(&g.areas, &g.normals)
+}
+
 #[test]
 fn normal_spread_counts_planes_not_faces() {
     // A clean cube: six normals, six bins of 864.
-    let cube = generate::cube(10);
-    let t = tvdenoise::topology::Topology::new(cube.n_vertices(), &cube.faces);
-    let g = tvdenoise::operators::Geometry::new(&t, &cube.positions, &cube.faces);
-    let s = normal_spread(&g.areas, &g.normals);
+    let s = spread_of(&generate::cube(10));
     assert!((s - 6.0 / 864.0).abs() < 1e-9, "cube spread {s}");
     // The same at 4× the faces: the measure does not scale with the resolution.
-    let fine = generate::cube(20);
-    let t = tvdenoise::topology::Topology::new(fine.n_vertices(), &fine.faces);
-    let g = tvdenoise::operators::Geometry::new(&t, &fine.positions, &fine.faces);
-    assert!((normal_spread(&g.areas, &g.normals) - s).abs() < 1e-9);
+    assert!((spread_of(&generate::cube(20)) - s).abs() < 1e-9);
     // A sphere fills most bins.
-    let sphere = generate::sphere(24);
-    let t = tvdenoise::topology::Topology::new(sphere.n_vertices(), &sphere.faces);
-    let g = tvdenoise::operators::Geometry::new(&t, &sphere.positions, &sphere.faces);
-    let s = normal_spread(&g.areas, &g.normals);
+    let s = spread_of(&generate::sphere(24));
     assert!(s > 0.6, "sphere spread {s}");
     // Nothing to count.
     assert_eq!(normal_spread(&[], &[]), 0.0);
