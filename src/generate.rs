@@ -76,6 +76,21 @@ pub fn sphere(n: usize) -> Mesh {
     m
 }
 
+/// A smooth shape with detail: the unit [`sphere`] with its radius modulated by
+/// `1 + h (sin f x sin f y sin f z + ½ sin(2.3 f y + 1) cos(1.7 f z))`, bumps about `π / f`
+/// wide and `h` high. Stands for organic, scanned-like surfaces whose detail must survive.
+pub fn bumpy_sphere(n: usize, height: f64, frequency: f64) -> Mesh {
+    let mut m = sphere(n);
+    let (h, f) = (height, frequency);
+    for p in &mut m.positions {
+        let b = 1.0
+            + h * ((f * p[0]).sin() * (f * p[1]).sin() * (f * p[2]).sin()
+                + 0.5 * (2.3 * f * p[1] + 1.0).sin() * (1.7 * f * p[2]).cos());
+        *p = [p[0] * b, p[1] * b, p[2] * b];
+    }
+    m
+}
+
 /// A CAD-like part: a 2 × 1 × 0.6 block with sharp 90° creases, a shallow step across the top
 /// (a rise of half a grid cell over one cell, two ~27° creases) and a smooth bulge on the
 /// front side. `n` is the number of grid cells per unit length (faces ≈ 2·(2·1 + 2·0.6 +

@@ -89,6 +89,38 @@ fn errors_name_the_file_exit_non_zero_and_write_nothing() {
 }
 
 #[test]
+fn generate_refuses_impossible_bumps() {
+    let out = tmp("bumps.obj");
+    let _ = std::fs::remove_file(&out);
+    let o = bin()
+        .args(["generate", "bumpy-sphere", "--bump-height", "0.7", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("bump-height"), "{e}");
+    assert!(!out.exists());
+    let o = bin()
+        .args(["generate", "bumpy-sphere", "--n", "8", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = tvdenoise::mesh::io::read_mesh(&out).unwrap();
+    let radius = |p: &[f64; 3]| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+    let (lo, hi) = m
+        .positions
+        .iter()
+        .map(radius)
+        .fold((f64::MAX, 0.0f64), |(a, b), r| (a.min(r), b.max(r)));
+    assert!(
+        lo < 0.999 && hi > 1.001 && lo > 0.95 && hi < 1.05,
+        "{lo} {hi}"
+    );
+}
+
+#[test]
 fn existing_outputs_and_the_input_are_never_clobbered() {
     let out = tmp("precious.obj");
     std::fs::write(&out, "precious").unwrap();

@@ -24,16 +24,6 @@ fn estimate(mesh: &Mesh) -> tvdenoise::params::Estimate {
     Problem::new(mesh, "test").expect("problem").estimate
 }
 
-/// A unit sphere with radial bumps a few edges wide: smooth, but full of detail.
-fn bumpy_sphere(n: usize) -> Mesh {
-    let mut m = generate::sphere(n);
-    for p in &mut m.positions {
-        let b = 1.0 + 0.04 * (9.0 * p[0]).sin() * (9.0 * p[1]).sin() * (9.0 * p[2]).sin();
-        *p = [p[0] * b, p[1] * b, p[2] * b];
-    }
-    m
-}
-
 /// [`normal_spread`] of a mesh's own (unaveraged) face normals.
 fn spread_of(m: &Mesh) -> f64 {
     let t = tvdenoise::topology::Topology::new(m.n_vertices(), &m.faces);
@@ -97,8 +87,13 @@ fn erosion_tells_noise_from_detail() {
             "{e:?}"
         );
     }
-    // The same sphere with bumps a few edges wide: averaging keeps eroding them.
-    let e = estimate(&noisy(&bumpy_sphere(32), 0.2, NoiseMode::Normal, 5));
+    // The same sphere with bumps about six edges wide: averaging keeps eroding them.
+    let e = estimate(&noisy(
+        &generate::bumpy_sphere(32, 0.04, 9.0),
+        0.2,
+        NoiseMode::Normal,
+        5,
+    ));
     let g = e.erosion.expect("erosion on a smooth shape");
     assert!(g > 0.66, "bumpy sphere: erosion {g}");
     assert!(e.plainness < 0.01);

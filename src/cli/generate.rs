@@ -14,6 +14,8 @@ pub enum Shape {
     Cube,
     /// A unit sphere.
     Sphere,
+    /// A unit sphere with bumps (--bump-height, --bumps): smooth, with detail.
+    BumpySphere,
 }
 
 #[derive(clap::Args, Debug)]
@@ -30,6 +32,12 @@ pub struct Args {
     /// Instead of --n, aim for about this many faces.
     #[arg(long)]
     pub faces: Option<usize>,
+    /// bumpy-sphere: height of the bumps (radius 1).
+    #[arg(long, default_value_t = 0.03)]
+    pub bump_height: f64,
+    /// bumpy-sphere: their frequency f (bumps about π / f wide).
+    #[arg(long, default_value_t = 12.0)]
+    pub bumps: f64,
     /// Overwrite an existing output file.
     #[arg(long)]
     pub force: bool,
@@ -46,6 +54,20 @@ pub fn run(args: Args) -> Result<()> {
         Shape::CadPart => generate::cad_part(n),
         Shape::Cube => generate::cube(n),
         Shape::Sphere => generate::sphere(n),
+        Shape::BumpySphere => {
+            if !(args.bump_height.is_finite() && args.bump_height.abs() < 0.5)
+                || !(args.bumps.is_finite() && args.bumps > 0.0)
+            {
+                return Err(tvdenoise::Error::param(
+                    "bump-height/bumps",
+                    format!(
+                        "need |height| < 0.5 and a positive frequency, got {} and {}",
+                        args.bump_height, args.bumps
+                    ),
+                ));
+            }
+            generate::bumpy_sphere(n, args.bump_height, args.bumps)
+        }
     };
     write_mesh(
         &args.output,
