@@ -55,9 +55,9 @@ pub fn run(args: Args) -> Result<()> {
         Shape::Cube => generate::cube(n),
         Shape::Sphere => generate::sphere(n),
         Shape::BumpySphere => {
-            if !(args.bump_height.is_finite() && args.bump_height.abs() < 0.5)
-                || !(args.bumps.is_finite() && args.bumps > 0.0)
-            {
+            let height_ok = args.bump_height.is_finite() && args.bump_height.abs() < 0.5;
+            let bumps_ok = args.bumps.is_finite() && args.bumps > 0.0;
+            if !height_ok || !bumps_ok {
                 return Err(tvdenoise::Error::param(
                     "bump-height/bumps",
                     format!(
