@@ -214,8 +214,6 @@ impl Problem {
             &normals_in,
             crate::params::FEATURE_PASSES,
         );
-        let feature_share =
-            crate::params::jump_share(&topology, &smooth, crate::params::FEATURE_THRESHOLD);
         let normal_spread = crate::params::normal_spread(&geometry.areas, &smooth);
         // The erosion test costs 56 more averaging rounds; piecewise-flat shapes do not use it.
         let erosion = (crate::params::flatness(normal_spread) < 1.0)
@@ -226,7 +224,6 @@ impl Problem {
                 tv_energy: tv,
                 total_length,
                 n_jump_edges: topology.jump_edges.len(),
-                feature_share,
                 normal_spread,
                 erosion,
                 height_noise: crate::params::height_noise(

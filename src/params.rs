@@ -91,8 +91,6 @@ pub struct Estimate {
     /// Share of jump edges whose jump exceeds three times the median (sharp features and
     /// impulses: the tail that Gaussian noise alone hardly produces).
     pub tail_fraction: f64,
-    /// [`jump_share`] of the input: how much crease survives averaging.
-    pub feature_share: f64,
     /// [`normal_spread`] of the averaged normals: near 0 for a few planes (CAD), ≈ 0.7 for a
     /// scanned organic shape, ≈ 0.8–0.9 for a sphere.
     pub normal_spread: f64,
@@ -137,9 +135,8 @@ pub fn jump_statistics(magnitudes: &mut [f64]) -> (f64, f64) {
     (median, tail as f64 / magnitudes.len() as f64)
 }
 
-/// Averaging passes and jump threshold of the feature detector ([`jump_share`]).
+/// Averaging passes behind [`normal_spread`], [`height_noise`] and the fold detector.
 pub const FEATURE_PASSES: usize = 8;
-pub const FEATURE_THRESHOLD: f64 = 0.3;
 
 /// `mean_jump / median_jump` above this means impulsive noise (Gaussian noise gave ≤ 1.37 on
 /// all 18 Gaussian inputs of `../shared/data`, impulsive noise ≥ 2.15).
@@ -297,7 +294,6 @@ pub struct InputStatistics {
     pub total_length: f64,
     /// Number of jump edges (interior edges with two faces).
     pub n_jump_edges: usize,
-    pub feature_share: f64,
     pub normal_spread: f64,
     pub erosion: Option<f64>,
     /// [`height_noise`] of the input: median and root mean square.
@@ -340,7 +336,6 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         mean_jump,
         median_jump,
         tail_fraction,
-        feature_share: stats.feature_share,
         normal_spread: stats.normal_spread,
         erosion: stats.erosion,
         flatness: shape.flatness,
@@ -422,7 +417,8 @@ pub const SPREAD_BINS: usize = 12;
 /// area-weighted entropy of their histogram over a cube map of 6 × [`SPREAD_BINS`]² bins,
 /// divided by the number of bins. A shape made of a few planes fills a few bins (≈ 0.05–0.2
 /// after averaging away the noise), a scanned organic shape ≈ 0.7, a sphere ≈ 0.8–0.9; unlike
-/// the crease share it does not depend on the resolution.
+/// the share of crease edges (which falls with the edge length) it does not depend on the
+/// resolution.
 pub fn normal_spread(areas: &[f64], n: &[V3]) -> f64 {
     let res = SPREAD_BINS;
     let mut bins = vec![0.0f64; 6 * res * res];
@@ -494,7 +490,7 @@ pub fn erosion(
 
 /// `passes` rounds of replacing each face normal by the area-weighted, renormalised mean of
 /// itself and its neighbours across jump edges (respecting `σ_e`). Removes most of the
-/// noise; used to detect creases ([`jump_share`]) and folded faces.
+/// noise; used by the shape statistics and to detect folded faces.
 pub fn smooth_normals(
     topo: &crate::topology::Topology,
     areas: &[f64],
@@ -529,17 +525,4 @@ pub fn smooth_normals(
             .collect();
     }
     n
-}
-
-/// Share of jump edges of the field `n` whose jump exceeds `threshold`. On the input normals
-/// after [`FEATURE_PASSES`] rounds of [`smooth_normals`], the share of edges whose jump still
-/// exceeds [`FEATURE_THRESHOLD`] tells how much crease survives averaging: a cheap sign of a
-/// piecewise-flat (CAD-like) surface.
-pub fn jump_share(topo: &crate::topology::Topology, n: &[V3], threshold: f64) -> f64 {
-    let jumps = crate::operators::jump(topo, n);
-    let count = jumps
-        .iter()
-        .filter(|j| crate::operators::norm(**j) > threshold)
-        .count();
-    count as f64 / jumps.len().max(1) as f64
 }
