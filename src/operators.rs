@@ -132,6 +132,17 @@ pub fn jump(topo: &Topology, u: &[V3]) -> Vec<V3> {
         .collect()
 }
 
+/// `d_{e,τ}`, the sign of face `f` in the jump `[N]_e`: +1 on the edge's first face `τ1`,
+/// `−σ_e` on `τ2`.
+#[inline]
+fn jump_sign(e: &crate::topology::JumpEdge, f: usize) -> f64 {
+    if e.faces[0] as usize == f {
+        1.0
+    } else {
+        -e.sign
+    }
+}
+
 /// The entries of `Dᵀ L` in the face→jump CSR order of [`Topology::face_jumps`]:
 /// `d_{e,τ} l_e` with `d = +1` on `τ1` and `−σ_e` on `τ2`. Both the CPU filter's CSR matrix
 /// and the GPU right-hand-side kernel are built from these.
@@ -139,13 +150,7 @@ pub fn face_jump_coefficients(topo: &Topology, lengths: &[f64]) -> Vec<f64> {
     let mut coef = Vec::with_capacity(topo.face_jumps.len());
     for f in 0..topo.n_faces {
         for &j in topo.jumps_of_face(f) {
-            let e = &topo.jump_edges[j as usize];
-            let d = if e.faces[0] as usize == f {
-                1.0
-            } else {
-                -e.sign
-            };
-            coef.push(d * lengths[j as usize]);
+            coef.push(jump_sign(&topo.jump_edges[j as usize], f) * lengths[j as usize]);
         }
     }
     coef
@@ -158,13 +163,7 @@ pub fn transpose_jump_weighted(topo: &Topology, lengths: &[f64], p: &[V3]) -> Ve
         .map(|f| {
             let mut acc = [0.0; 3];
             for &j in topo.jumps_of_face(f) {
-                let e = &topo.jump_edges[j as usize];
-                let d = if e.faces[0] as usize == f {
-                    1.0
-                } else {
-                    -e.sign
-                };
-                let s = d * lengths[j as usize];
+                let s = jump_sign(&topo.jump_edges[j as usize], f) * lengths[j as usize];
                 let q = p[j as usize];
                 acc[0] += s * q[0];
                 acc[1] += s * q[1];
