@@ -11,6 +11,7 @@ use crate::operators::{Geometry, V3};
 use crate::params::{estimate, Estimate, Normalization};
 use crate::solver::SolverKind;
 use crate::topology::Topology;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Rounds of fold repair and vertex-update steps per round (see
@@ -22,6 +23,18 @@ const FOLD_REPAIR_SUN_ITERATIONS: usize = 5;
 /// normal of its neighbourhood (cosine below −0.25), well past the creases the smoothing
 /// blurs. Measured: at 0 (90°) fandisk σ = 0.3 lost 5%; at −0.5 igea iso σ = 0.3 lost 7%.
 const FOLD_COS: f64 = -0.25;
+
+/// Default number of passes ([`DenoiseOptions::passes`]). A second pass removes what noise
+/// the first left: measured on the 21 inputs of `../shared/data` (α₂ = 4α, same r), it
+/// lowered the MSAE on 17 (by up to 18%, fandisk iso σ = 0.3) and raised it by at most 0.2%
+/// on the others. A third pass (16 α) gained another 0.4–1.6% on six of them for half as much
+/// time again.
+pub const PASSES: usize = 2;
+
+/// The factor on α from one pass to the next: the later pass's input is much less noisy, so
+/// it keeps closer to it. Measured over the 21 inputs (factors 2, 3, 4, 6, 10), 4 gave the
+/// lowest geometric mean MSAE; 2 made six inputs worse.
+pub const REFINE_ALPHA_FACTOR: f64 = 4.0;
 
 /// Where the normal filter and the vertex update run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -67,6 +80,10 @@ pub struct DenoiseOptions {
     /// Unfold triangles the vertex update left folded over ([`crate::vertex_update::repair_folds`];
     /// not in the paper). On by default.
     pub repair_folds: bool,
+    /// Passes of the whole method (not in the paper, which makes one): pass k ≥ 2 takes the
+    /// previous output as its input, with α multiplied by [`REFINE_ALPHA_FACTOR`] per pass.
+    /// 1 is the paper's method.
+    pub passes: usize,
 }
 
 impl Default for DenoiseOptions {
@@ -84,6 +101,7 @@ impl Default for DenoiseOptions {
             cg_tolerance: f.cg_tolerance,
             cg_max_iterations: f.cg_max_iterations,
             repair_folds: true,
+            passes: PASSES,
         }
     }
 }
@@ -101,6 +119,9 @@ impl DenoiseOptions {
                     ));
                 }
             }
+        }
+        if self.passes == 0 {
+            return Err(Error::param("passes", "must be at least 1"));
         }
         if self.vertex_iterations == 0 {
             return Err(Error::param("vertex-iters", "must be at least 1"));
@@ -127,8 +148,9 @@ impl DenoiseOptions {
 /// the noisy normals `N_in`.
 #[derive(Debug, Clone)]
 pub struct Problem {
-    pub topology: Topology,
-    pub faces: Vec<[u32; 3]>,
+    /// Connectivity, shared with the refined problems of later passes ([`Problem::refined`]).
+    pub topology: Arc<Topology>,
+    pub faces: Arc<Vec<[u32; 3]>>,
     /// Positions in the normalised frame.
     pub positions: Vec<V3>,
     /// Positions as given (the output adds the scaled displacement to these, so vertices
@@ -247,8 +269,8 @@ impl Problem {
             }
         }
         Ok(Problem {
-            topology,
-            faces: mesh.faces.clone(),
+            topology: Arc::new(topology),
+            faces: Arc::new(mesh.faces.clone()),
             positions,
             input_positions: mesh.positions.clone(),
             normalization,
@@ -257,6 +279,25 @@ impl Problem {
             n_folded_input,
             estimate,
         })
+    }
+
+    /// The problem of a refinement pass: the same connectivity, frame and estimate, with
+    /// `positions` (normalised frame, the previous pass's output) as the new noisy mesh, so
+    /// `N_in` and the geometry come from them. `input_positions` is left empty: only the
+    /// first problem maps results back to the input frame.
+    pub fn refined(&self, positions: Vec<V3>) -> Problem {
+        let geometry = Geometry::new(&self.topology, &positions, &self.faces);
+        Problem {
+            topology: Arc::clone(&self.topology),
+            faces: Arc::clone(&self.faces),
+            positions,
+            input_positions: Vec::new(),
+            normalization: self.normalization,
+            normals_in: geometry.normals.clone(),
+            geometry,
+            n_folded_input: 0,
+            estimate: self.estimate,
+        }
     }
 
     /// α and r for a run: the options' values where given, the estimate's otherwise.
@@ -284,17 +325,27 @@ pub struct DenoiseReport {
     pub x: f64,
     /// The input statistics and the parameters the default rule derived from them.
     pub estimate: Option<Estimate>,
-    /// The α and r used.
+    /// The α and r used (by the first pass; pass k uses α · 4^(k−1), [`REFINE_ALPHA_FACTOR`]).
     pub alpha: f64,
     pub r: f64,
+    /// Passes run ([`DenoiseOptions::passes`], plus the first again after a planar restart);
+    /// the counts and times below are their sums.
+    pub passes: usize,
+    /// [`crate::params::curved_share`] of the first pass's output (when α and r were both
+    /// estimated and more than one pass was asked for).
+    pub curved_share: Option<f64>,
+    /// Whether the first pass was run again with planar parameters (α and r above are those).
+    pub planar_restart: bool,
     /// Whether α / r came from the estimate (true) or the user (false).
     pub alpha_estimated: bool,
     pub r_estimated: bool,
     pub backend: String,
     pub solver: String,
+    /// ALM iterations over all passes.
     pub iterations: usize,
+    /// Whether every pass met ε before K.
     pub converged: bool,
-    /// `‖N^k − N^{k−1}‖²_V` at the last iteration.
+    /// `‖N^k − N^{k−1}‖²_V` at the last iteration (of the last pass).
     pub final_change: f64,
     pub cg_iterations: usize,
     pub cg_max_residual: f64,
@@ -367,17 +418,16 @@ pub fn run(
     let (alpha, r) = problem.parameters(opts);
     let params = opts.filter_params(alpha, r);
     params.validate()?;
-    let topo = &problem.topology;
     let mut report = DenoiseReport {
-        n_vertices: topo.n_vertices,
-        n_faces: topo.n_faces,
-        n_edges: topo.edges.len(),
-        n_boundary_edges: topo.n_boundary_edges,
-        n_nonmanifold_edges: topo.n_nonmanifold_edges,
-        n_inconsistent_edges: topo.n_inconsistent_edges,
+        n_vertices: problem.topology.n_vertices,
+        n_faces: problem.topology.n_faces,
+        n_edges: problem.topology.edges.len(),
+        n_boundary_edges: problem.topology.n_boundary_edges,
+        n_nonmanifold_edges: problem.topology.n_nonmanifold_edges,
+        n_inconsistent_edges: problem.topology.n_inconsistent_edges,
         n_degenerate_faces: problem.geometry.n_degenerate_faces,
-        n_unreferenced_vertices: topo.n_unreferenced_vertices(),
-        n_components: topo.n_components,
+        n_unreferenced_vertices: problem.topology.n_unreferenced_vertices(),
+        n_components: problem.topology.n_components,
         x: problem.estimate.x,
         estimate: Some(problem.estimate),
         alpha,
@@ -424,56 +474,65 @@ pub fn run(
             }
         }
     };
-    let (normals, mut positions, filter) = if let Some(ctx) = device {
-        report.backend = format!("gpu: {}", ctx.describe());
-        report.solver = "cg (f32, GPU)".into();
-        let out = crate::gpu::run_problem(ctx, problem, &params, opts.vertex_iterations, progress)?;
-        report.vertex_seconds = out.vertex_seconds;
-        report.gpu_stats = Some(out.stats);
-        (out.normals, out.positions, out.filter)
-    } else {
+    if device.is_none() {
         report.backend = match auto_note {
             Some(n) => format!("cpu ({n})"),
             None => "cpu".into(),
         };
-        report.solver = match params.solver {
-            SolverKind::Cholesky => "cholesky (faer, AMD)".into(),
-            SolverKind::Cg => "cg (Jacobi, f64)".into(),
-        };
-        let mut filter = NormalFilter::new(topo, &problem.geometry, params)?;
-        let (normals, f) = filter.run(&problem.normals_in, &mut *progress)?;
-        let t = Instant::now();
-        let mut positions = problem.positions.clone();
-        crate::vertex_update::update_vertices(
-            topo,
-            &problem.faces,
-            &normals,
-            &mut positions,
-            opts.vertex_iterations,
-        );
-        report.vertex_seconds = t.elapsed().as_secs_f64();
-        (normals, positions, f)
-    };
-    report.iterations = filter.iterations;
-    report.converged = filter.converged;
-    report.final_change = filter.final_change;
-    report.cg_iterations = filter.cg_iterations;
-    report.cg_max_residual = filter.cg_max_residual;
-    report.setup_seconds = filter.setup_seconds;
-    report.filter_seconds = filter.iterate_seconds;
-    report.n_folded_input = problem.n_folded_input;
-    if opts.repair_folds {
-        let t = Instant::now();
-        report.fold_repair = Some(crate::vertex_update::repair_folds(
-            topo,
-            &problem.faces,
-            &normals,
-            &mut positions,
-            FOLD_REPAIR_ROUNDS,
-            FOLD_REPAIR_SUN_ITERATIONS,
-        ));
-        report.vertex_seconds += t.elapsed().as_secs_f64();
     }
+    let mut offset = 0;
+    let mut progress_all = |k: usize| progress(offset + k);
+    let (mut normals, mut positions) = run_pass(
+        problem,
+        &params,
+        opts,
+        device,
+        &mut progress_all,
+        &mut report,
+    )?;
+    let (mut alpha, mut r) = (alpha, r);
+    // A shape of planes only, recognised on the first pass's output where the noise is gone,
+    // wants other parameters than the CAD branch's (see `params::ALPHA_PLANAR`): with both
+    // estimated, the first pass is run again from the input with them.
+    if opts.passes >= 2 && opts.alpha.is_none() && opts.r.is_none() {
+        let geometry = Geometry::new(&problem.topology, &positions, &problem.faces);
+        let share = crate::params::curved_share(&geometry.areas, &geometry.normals);
+        let q = crate::params::planarity(share);
+        report.curved_share = Some(share);
+        if q > 0.0 {
+            (alpha, r) = crate::params::planar_parameters(alpha, r, q);
+            report.alpha = alpha;
+            report.r = r;
+            report.planar_restart = true;
+            offset = report.iterations;
+            let mut progress_all = |k: usize| progress(offset + k);
+            let params = opts.filter_params(alpha, r);
+            (normals, positions) = run_pass(
+                problem,
+                &params,
+                opts,
+                device,
+                &mut progress_all,
+                &mut report,
+            )?;
+        }
+    }
+    // Refinement passes (not in the paper): the previous output is the new input, α grows.
+    for pass in 1..opts.passes {
+        offset = report.iterations;
+        let mut progress_all = |k: usize| progress(offset + k);
+        let refined = problem.refined(positions);
+        let params = opts.filter_params(alpha * REFINE_ALPHA_FACTOR.powi(pass as i32), r);
+        (normals, positions) = run_pass(
+            &refined,
+            &params,
+            opts,
+            device,
+            &mut progress_all,
+            &mut report,
+        )?;
+    }
+    report.n_folded_input = problem.n_folded_input;
     if positions.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
         return Err(Error::solver(
             "the vertex update produced non-finite positions",
@@ -497,4 +556,71 @@ pub fn run(
         normals,
         report,
     })
+}
+
+/// One pass of the method on `problem`: filter the normals (Algorithm 1), update the
+/// vertices (Sun et al.), repair folds. Returns the filtered normals and the new positions
+/// (normalised frame) and adds the pass's counts and times to `report`.
+fn run_pass(
+    problem: &Problem,
+    params: &FilterParams,
+    opts: &DenoiseOptions,
+    device: Option<&crate::gpu::GpuContext>,
+    progress: &mut dyn FnMut(usize),
+    report: &mut DenoiseReport,
+) -> Result<(Vec<V3>, Vec<V3>)> {
+    let topo = &problem.topology;
+    let first = report.passes == 0;
+    let (normals, mut positions, filter) = if let Some(ctx) = device {
+        report.backend = format!("gpu: {}", ctx.describe());
+        report.solver = "cg (f32, GPU)".into();
+        let out = crate::gpu::run_problem(ctx, problem, params, opts.vertex_iterations, progress)?;
+        report.vertex_seconds += out.vertex_seconds;
+        match &mut report.gpu_stats {
+            Some(s) => s.add(&out.stats),
+            None => report.gpu_stats = Some(out.stats),
+        }
+        (out.normals, out.positions, out.filter)
+    } else {
+        report.solver = match params.solver {
+            SolverKind::Cholesky => "cholesky (faer, AMD)".into(),
+            SolverKind::Cg => "cg (Jacobi, f64)".into(),
+        };
+        let mut filter = NormalFilter::new(topo, &problem.geometry, *params)?;
+        let (normals, f) = filter.run(&problem.normals_in, &mut *progress)?;
+        let t = Instant::now();
+        let mut positions = problem.positions.clone();
+        crate::vertex_update::update_vertices(
+            topo,
+            &problem.faces,
+            &normals,
+            &mut positions,
+            opts.vertex_iterations,
+        );
+        report.vertex_seconds += t.elapsed().as_secs_f64();
+        (normals, positions, f)
+    };
+    report.passes += 1;
+    report.iterations += filter.iterations;
+    report.converged = filter.converged && (first || report.converged);
+    report.final_change = filter.final_change;
+    report.cg_iterations += filter.cg_iterations;
+    report.cg_max_residual = report.cg_max_residual.max(filter.cg_max_residual);
+    report.setup_seconds += filter.setup_seconds;
+    report.filter_seconds += filter.iterate_seconds;
+    if opts.repair_folds {
+        let t = Instant::now();
+        let repair = crate::vertex_update::repair_folds(
+            topo,
+            &problem.faces,
+            &normals,
+            &mut positions,
+            FOLD_REPAIR_ROUNDS,
+            FOLD_REPAIR_SUN_ITERATIONS,
+        );
+        report.vertex_seconds += t.elapsed().as_secs_f64();
+        // The repair of the last pass is the one that leaves the output.
+        report.fold_repair = Some(repair);
+    }
+    Ok((normals, positions))
 }

@@ -16,7 +16,7 @@
 //! every x > 0 (NOTES.md), so only the x ≥ 350 branch is used. See README "Parameters" for
 //! the measurements behind every constant.
 
-use crate::operators::V3;
+use crate::operators::{dot, norm, V3};
 
 /// The similarity that maps input coordinates to the normalised frame: `(x − center) / scale`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -205,19 +205,22 @@ pub fn plainness(erosion: f64) -> f64 {
 pub const ALPHA_PLAIN: f64 = 10.0;
 pub const R_PLAIN: f64 = 0.3;
 
-/// The CAD branch's α constants: `α = C · (spread / SPREAD_REF)^0.4 / (√h̄ · σ_h)`, σ_h the
+/// The CAD branch's α constants: `α = C · (spread / SPREAD_REF)^0.6 / (√h̄ · σ_h)`, σ_h the
 /// [`height_noise`] (median for Gaussian noise, root mean square for impulsive noise). Fitted
-/// on fandisk (7 inputs) and the generated part at 9k and 35k faces (6 inputs): the products
-/// `α_oracle √h̄ σ_h` were 4.1–4.3 on fandisk and 2.7–3.1 on the part, whose normals spread
-/// less (0.06–0.08 against 0.15–0.19).
-pub const CAD_ALPHA_GAUSSIAN: f64 = 3.4;
-pub const CAD_ALPHA_IMPULSIVE: f64 = 4.0;
+/// with the default two passes on fandisk (7 inputs) and the generated part at 9k and 35k
+/// faces (6 inputs): fandisk's oracle took 1.2× the α of the part's for the same `√h̄ σ_h`,
+/// its normals spreading more (0.15–0.19 against 0.06–0.08). (With one pass the exponent was
+/// 0.4 and the constants 3.4 and 4.0.)
+pub const CAD_ALPHA_GAUSSIAN: f64 = 3.67;
+pub const CAD_ALPHA_IMPULSIVE: f64 = 4.32;
 pub const SPREAD_REF: f64 = 0.11;
-pub const SPREAD_EXPONENT: f64 = 0.4;
-/// The CAD branch's r: `0.075 / ν²` clamped to this range (the oracle's r on the part was
-/// 0.67–1.08 with a flat optimum above 0.6; on fandisk 0.27–2.1).
-pub const CAD_R_MIN: f64 = 0.6;
-pub const CAD_R_MAX: f64 = 1.0;
+pub const SPREAD_EXPONENT: f64 = 0.6;
+/// The CAD branch's r: `CAD_R_SCALE / ν²` clamped to [`CAD_R_MIN`], [`CAD_R_MAX`]. With two
+/// passes the oracle's r on the part was 0.85–1.43 (0.6, the one-pass floor, cost it up to
+/// 12%), on fandisk 2.8–3.4 at σ = 0.1 and 0.25–1.2 above.
+pub const CAD_R_SCALE: f64 = 0.12;
+pub const CAD_R_MIN: f64 = 1.0;
+pub const CAD_R_MAX: f64 = 2.0;
 /// The CAD branch's r for impulsive noise (whose few large jumps make ν small, so the clamp
 /// above would always give 1.0). At r = 1 fandisk's run stops by the ε test at iteration
 /// 20–25, before the weights are held, and the result jumped by up to 6.6% with 5% changes
@@ -234,7 +237,7 @@ pub const CAD_R_IMPULSIVE: f64 = 0.7;
 /// - piecewise-flat shapes (flatness 1): α from the height noise and the mean edge length
 ///   ([`CAD_ALPHA_GAUSSIAN`]): x reads the normal jumps, which isotropic noise inflates by its
 ///   tangential part, so at the same σ it gave fandisk a 1.5× larger x than noise along the
-///   normals, where the oracle's α was nearly the same; r = `0.075 / ν²` in
+///   normals, where the oracle's α was nearly the same; r = [`CAD_R_SCALE`] `/ ν²` in
 ///   [[`CAD_R_MIN`], [`CAD_R_MAX`]] for Gaussian noise, [`CAD_R_IMPULSIVE`] for impulsive noise. Large r keeps creases and makes staircases on smooth
 ///   surfaces (Sec. 5.1), which is why it must depend on the shape;
 /// - in between, log α and r are blended by [`ShapeClass::flatness`];
@@ -264,7 +267,7 @@ pub fn default_parameters(x: f64, shape: ShapeClass) -> (f64, f64) {
     let r_cad = if shape.impulsive {
         CAD_R_IMPULSIVE
     } else {
-        (0.075 / (nu * nu)).clamp(CAD_R_MIN, CAD_R_MAX)
+        (CAD_R_SCALE / (nu * nu)).clamp(CAD_R_MIN, CAD_R_MAX)
     };
     let r_smooth = if shape.impulsive {
         R_SMOOTH_LOW
@@ -525,4 +528,132 @@ pub fn smooth_normals(
             .collect();
     }
     n
+}
+
+/// [`curved_share`] of a first pass's output below this is a fully planar shape, above
+/// [`PLANAR_SHARE_CURVED`] not planar, blended between. Measured on first-pass outputs: cubes
+/// 0.000–0.0012 at 4.8k–27k faces and 0.011 at 3k (its crease bands are a larger share),
+/// the generated part (a 16% curved patch)
+/// 0.022–0.039, fandisk 0.09–0.25, bunny 0.94, a sphere 0.998.
+pub const PLANAR_SHARE_FLAT: f64 = 0.008;
+pub const PLANAR_SHARE_CURVED: f64 = 0.018;
+
+/// α and r for a shape made of planes only: nothing smooth to keep from staircasing, so the
+/// fidelity can be low and r high (Sec. 5.1: large r keeps creases). Measured on cubes of
+/// 4.8k–27k faces (σ = 0.2–0.3 along the normals and isotropic, impulsive): 0.27–0.37°
+/// against 0.62–1.04° with the CAD branch's parameters; the oracle was 0.20–0.29°.
+pub const ALPHA_PLANAR: f64 = 32.0;
+pub const R_PLANAR: f64 = 24.0;
+
+/// How planar a first pass's output is, from its [`curved_share`]: 1 for planes only, 0 once
+/// a curved patch holds [`PLANAR_SHARE_CURVED`] of the area.
+pub fn planarity(curved_share: f64) -> f64 {
+    1.0 - smoothstep((curved_share - PLANAR_SHARE_FLAT) / (PLANAR_SHARE_CURVED - PLANAR_SHARE_FLAT))
+}
+
+/// α and r moved (log scale) towards [`ALPHA_PLANAR`], [`R_PLANAR`] by `planarity`.
+pub fn planar_parameters(alpha: f64, r: f64, planarity: f64) -> (f64, f64) {
+    let q = planarity.clamp(0.0, 1.0);
+    let mix = |a: f64, b: f64| (a.ln() * (1.0 - q) + b.ln() * q).exp();
+    (mix(alpha, ALPHA_PLANAR), mix(r, R_PLANAR))
+}
+
+/// A face belongs to a plane when its normal is within this angle (5°) of the plane's.
+pub const PLANE_ANGLE_DEG: f64 = 5.0;
+/// Planes smaller than this share of the area (0.5%) are not looked for.
+pub const PLANE_MIN_SHARE: f64 = 0.005;
+/// At most this many planes are looked for.
+pub const PLANE_MAX_COUNT: usize = 32;
+
+/// The share of the area not on a few dominant planes: directions are found greedily (the
+/// heaviest bin of the [`normal_spread`] histogram of the faces not yet assigned, refined to
+/// the mean normal of the faces within 2 · [`PLANE_ANGLE_DEG`] of it); the faces within
+/// [`PLANE_ANGLE_DEG`] of a direction are assigned to it, until a direction collects less than
+/// [`PLANE_MIN_SHARE`] of the area or [`PLANE_MAX_COUNT`] were found. Read on the normals of a
+/// first pass's output, where the noise is gone and creases are sharp: a cube ≈ 0, a part with
+/// a curved patch ≈ its curved share, an organic shape ≈ 1. Parallel planes count as one
+/// direction, which is what the shrinkage sees too.
+pub fn curved_share(areas: &[f64], n: &[V3]) -> f64 {
+    let total: f64 = areas.iter().filter(|a| **a > 0.0).sum();
+    if total <= 0.0 {
+        return 1.0;
+    }
+    let cos_in = PLANE_ANGLE_DEG.to_radians().cos();
+    let cos_refine = (2.0 * PLANE_ANGLE_DEG).to_radians().cos();
+    let mut free: Vec<bool> = areas
+        .iter()
+        .zip(n)
+        .map(|(&a, v)| a > 0.0 && norm(*v) > 0.5)
+        .collect();
+    let res = SPREAD_BINS;
+    let bin_of = |v: &V3| -> usize {
+        let ax = if v[0].abs() >= v[1].abs() && v[0].abs() >= v[2].abs() {
+            0
+        } else if v[1].abs() >= v[2].abs() {
+            1
+        } else {
+            2
+        };
+        let m = v[ax].abs();
+        let cell = |c: f64| (((c / m + 1.0) * 0.5 * res as f64) as usize).min(res - 1);
+        let side = ax * 2 + usize::from(v[ax] > 0.0);
+        (side * res + cell(v[(ax + 1) % 3])) * res + cell(v[(ax + 2) % 3])
+    };
+    let mean_near = |free: &[bool], d: V3, cos_min: f64| -> V3 {
+        let mut s = [0.0; 3];
+        for ((&a, v), _) in areas.iter().zip(n).zip(free).filter(|(_, &f)| f) {
+            if dot(*v, d) >= cos_min {
+                for c in 0..3 {
+                    s[c] += a * v[c];
+                }
+            }
+        }
+        let l = norm(s);
+        if l > 0.0 {
+            [s[0] / l, s[1] / l, s[2] / l]
+        } else {
+            d
+        }
+    };
+    let mut planar = 0.0;
+    for _ in 0..PLANE_MAX_COUNT {
+        let mut bins = vec![0.0f64; 6 * res * res];
+        for ((&a, v), _) in areas.iter().zip(n).zip(&free).filter(|(_, &f)| f) {
+            bins[bin_of(v)] += a;
+        }
+        let Some((top, _)) = bins
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .filter(|(_, &w)| w > 0.0)
+        else {
+            break;
+        };
+        // Start from the mean normal of the top bin, then refine twice.
+        let mut d = [0.0; 3];
+        for ((&a, v), _) in areas.iter().zip(n).zip(&free).filter(|(_, &f)| f) {
+            if bin_of(v) == top {
+                for c in 0..3 {
+                    d[c] += a * v[c];
+                }
+            }
+        }
+        let l = norm(d);
+        d = [d[0] / l, d[1] / l, d[2] / l];
+        for _ in 0..2 {
+            d = mean_near(&free, d, cos_refine);
+        }
+        let mut share = 0.0;
+        for ((&a, v), f) in areas.iter().zip(n).zip(free.iter_mut()) {
+            if *f && dot(*v, d) >= cos_in {
+                *f = false;
+                share += a;
+            }
+        }
+        planar += share;
+        if share < PLANE_MIN_SHARE * total {
+            break;
+        }
+    }
+    (1.0 - planar / total).clamp(0.0, 1.0)
 }

@@ -82,7 +82,21 @@ pub fn evaluate(
         r: Some(r),
         ..base.clone()
     };
-    let out = run(problem, &opts, None, &mut |_| {})?.into_mesh(noisy);
+    evaluate_options(problem, noisy, clean, &opts, metric)
+}
+
+/// Evaluates one run of `opts`; the sample's α and r are the ones the run used (with both
+/// left open, the default rule's, after its planar check).
+fn evaluate_options(
+    problem: &Problem,
+    noisy: &Mesh,
+    clean: &Mesh,
+    opts: &DenoiseOptions,
+    metric: TuneMetric,
+) -> Result<Sample> {
+    let done = run(problem, opts, None, &mut |_| {})?;
+    let (alpha, r) = (done.report.alpha, done.report.r);
+    let out = done.into_mesh(noisy);
     let angles = metrics::face_normal_angles(&out, clean)?;
     let msae_deg = angles.iter().sum::<f64>() / angles.len().max(1) as f64;
     let ev2 = match metric {
@@ -119,8 +133,14 @@ pub fn tune(
         ));
     }
     let problem = Problem::new(noisy, "noisy")?;
-    let (a0, r0) = (problem.estimate.alpha, problem.estimate.r);
-    let default = evaluate(&problem, noisy, clean, base, a0, r0, metric)?;
+    // The default is what `denoise` does with α and r left open (the rule, then its planar
+    // check); the search is centred on the α and r it used.
+    let open = DenoiseOptions {
+        alpha: None,
+        r: None,
+        ..base.clone()
+    };
+    let default = evaluate_options(&problem, noisy, clean, &open, metric)?;
     let mut samples = vec![default];
     let grid = |ca: f64,
                 cr: f64,

@@ -77,6 +77,10 @@ fn errors_name_the_file_exit_non_zero_and_write_nothing() {
             vec!["denoise", "data/part_noisy.obj", "--reweight-iters", "0"],
             "reweight-iters",
         ),
+        (
+            vec!["denoise", "data/part_noisy.obj", "--passes", "0"],
+            "passes",
+        ),
     ];
     for (args, needle) in cases {
         let o = bin().args(&args).arg("-o").arg(&out).output().unwrap();

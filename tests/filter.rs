@@ -89,6 +89,63 @@ fn noisy_cube_is_recovered_with_flat_faces_and_sharp_edges() {
     assert!((0..3).all(|k| ((c0[k] - c1[k]) / n).abs() < 0.01));
 }
 
+/// The refinement pass: pass 2 starts from pass 1's output (so `passes: 1` is pass 1 and
+/// nothing else), runs at 4 α and the same r, and on this cube (isotropic noise, which the
+/// first pass leaves most of) it lowers the error. The report sums the passes.
+#[test]
+fn a_second_pass_refines_the_first() {
+    use tvdenoise::denoise::REFINE_ALPHA_FACTOR;
+    let clean = generate::cube(20);
+    let noisy = add_noise(
+        &clean,
+        &NoiseOptions {
+            sigma: 0.3,
+            mode: NoiseMode::Isotropic,
+            fraction: 1.0,
+            seed: 7,
+        },
+    )
+    .unwrap();
+    let problem = Problem::new(&noisy, "cube").unwrap();
+    let (alpha, r) = problem.parameters(&DenoiseOptions::default());
+    let one = DenoiseOptions {
+        passes: 1,
+        ..Default::default()
+    };
+    let first = run(&problem, &one, None, &mut |_| {}).unwrap();
+    let two = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).unwrap();
+    assert_eq!(first.report.passes, 1);
+    assert_eq!(two.report.passes, 2);
+    // Pass 2 by hand: pass 1's output as a new input, at 4 α.
+    let input2 = first.clone().into_mesh(&noisy);
+    let p2 = Problem::new(&input2, "pass 1").unwrap();
+    let by_hand = DenoiseOptions {
+        alpha: Some(alpha * REFINE_ALPHA_FACTOR),
+        r: Some(r),
+        passes: 1,
+        ..Default::default()
+    };
+    let second = run(&p2, &by_hand, None, &mut |_| {}).unwrap();
+    assert_eq!(
+        two.report.iterations,
+        first.report.iterations + second.report.iterations
+    );
+    // The same second pass up to the frame (p2 is renormalised to its own bounding box).
+    let d = mean_angle(&two.normals, &second.normals);
+    assert!(
+        d < 0.5,
+        "built-in and by-hand second pass differ by {d:.3}°"
+    );
+    let nc = normals(&clean);
+    let e1 = mean_angle(&normals(&first.into_mesh(&noisy)), &nc);
+    let e2 = mean_angle(&normals(&two.into_mesh(&noisy)), &nc);
+    eprintln!("cube iso 0.3: one pass {e1:.3}°, two passes {e2:.3}°");
+    assert!(
+        e2 < 0.97 * e1,
+        "the second pass did not help: {e1:.3}° -> {e2:.3}°"
+    );
+}
+
 #[test]
 fn weights_are_fixed_after_the_reweight_iterations() {
     use tvdenoise::filter::{self, FilterParams, NormalFilter};
@@ -175,6 +232,10 @@ fn bad_parameters_are_refused_before_work() {
         },
         DenoiseOptions {
             eps: -1.0,
+            ..Default::default()
+        },
+        DenoiseOptions {
+            passes: 0,
             ..Default::default()
         },
     ] {

@@ -168,9 +168,11 @@ fn the_rule_blends_its_classes_continuously() {
     );
     // Organic: α = 1.5 x below x = 350, r = 0.05.
     assert!((organic.0 - 300.0).abs() < 1e-9 && (organic.1 - 0.05).abs() < 1e-12);
-    // CAD: r from ν in [0.6, 1], α from the height noise.
-    assert!((cad.1 - 0.6).abs() < 1e-12);
-    let expect = 3.4 * (0.3f64 / 0.11).powf(0.4) / (0.015f64.sqrt() * 0.15);
+    // CAD: r from ν, at the floor of its range for this ν; α from the height noise.
+    use tvdenoise::params::{CAD_ALPHA_GAUSSIAN, CAD_R_MIN, SPREAD_EXPONENT, SPREAD_REF};
+    assert!((cad.1 - CAD_R_MIN).abs() < 1e-12, "{}", cad.1);
+    let expect =
+        CAD_ALPHA_GAUSSIAN * (0.3f64 / SPREAD_REF).powf(SPREAD_EXPONENT) / (0.015f64.sqrt() * 0.15);
     assert!((cad.0 / expect - 1.0).abs() < 1e-9, "{} vs {expect}", cad.0);
     // Halfway: α halfway in log scale, r halfway.
     assert!((half.0 - (organic.0 * cad.0).sqrt()).abs() < 1e-6 * half.0);
@@ -250,4 +252,82 @@ fn the_default_is_near_the_oracle_on_each_class() {
             res.best.msae_deg
         );
     }
+}
+
+/// [`tvdenoise::params::curved_share`] of a mesh's own face normals.
+fn curved_of(m: &Mesh) -> f64 {
+    let t = tvdenoise::topology::Topology::new(m.n_vertices(), &m.faces);
+    let g = tvdenoise::operators::Geometry::new(&t, &m.positions, &m.faces);
+    tvdenoise::params::curved_share(&g.areas, &g.normals)
+}
+
+#[test]
+fn curved_share_finds_the_planes() {
+    use tvdenoise::params::{planar_parameters, planarity, ALPHA_PLANAR, R_PLANAR};
+    // A cube is all planes, a sphere none; the part's bulge is 16% of its area, a share of
+    // which is within 5° of its side's plane.
+    assert!(curved_of(&generate::cube(12)) < 1e-9);
+    let sphere = curved_of(&generate::sphere(24));
+    assert!(sphere > 0.9, "sphere {sphere}");
+    let part = curved_of(&generate::cad_part(16));
+    assert!((0.03..0.16).contains(&part), "part {part}");
+    // A rotated cube is still all planes (the directions are found, not assumed).
+    let mut cube = generate::cube(12);
+    let (c, s) = (0.6f64.cos(), 0.6f64.sin());
+    for p in &mut cube.positions {
+        *p = [c * p[0] - s * p[1], s * p[0] + c * p[1], p[2]];
+    }
+    assert!(curved_of(&cube) < 1e-9);
+    // Planarity: 1 for planes, 0 for the part's share, monotone between; the parameters move
+    // all the way at 1 and not at all at 0.
+    assert_eq!(planarity(0.0), 1.0);
+    assert_eq!(planarity(part), 0.0);
+    let mut last = 1.0;
+    for k in 0..=40 {
+        let q = planarity(k as f64 * 0.001);
+        assert!(q <= last && (0.0..=1.0).contains(&q));
+        last = q;
+    }
+    let (a, r) = planar_parameters(100.0, 1.0, 0.0);
+    assert!((a - 100.0).abs() < 1e-9 && (r - 1.0).abs() < 1e-12);
+    let (a, r) = planar_parameters(100.0, 1.0, 1.0);
+    assert!((a - ALPHA_PLANAR).abs() < 1e-9 && (r - R_PLANAR).abs() < 1e-9);
+}
+
+/// The default run reads the first pass's output: a noisy cube is recognised as planes and
+/// denoised again with the planar parameters (and comes out far better than without), the
+/// noisy part is not.
+#[test]
+fn a_cube_gets_the_planar_parameters_and_the_part_does_not() {
+    use tvdenoise::denoise::{run, DenoiseOptions};
+    let clean = generate::cube(20);
+    let input = noisy(&clean, 0.2, NoiseMode::Normal, 42);
+    let problem = Problem::new(&input, "cube").expect("problem");
+    let planar = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    assert!(planar.report.planar_restart);
+    assert_eq!(planar.report.passes, 3);
+    assert!(planar.report.curved_share.is_some_and(|c| c < 0.008));
+    let (a0, r0) = problem.parameters(&DenoiseOptions::default());
+    let without = DenoiseOptions {
+        alpha: Some(a0),
+        r: Some(r0),
+        ..Default::default()
+    };
+    let cad = run(&problem, &without, None, &mut |_| {}).expect("run");
+    assert!(!cad.report.planar_restart && cad.report.curved_share.is_none());
+    let err = |d: tvdenoise::denoise::Denoised| {
+        let m = d.into_mesh(&input);
+        let a = tvdenoise::metrics::face_normal_angles(&m, &clean).expect("angles");
+        a.iter().sum::<f64>() / a.len() as f64
+    };
+    let (e_planar, e_cad) = (err(planar), err(cad));
+    eprintln!("cube: planar {e_planar:.3}°, CAD branch {e_cad:.3}°");
+    assert!(e_planar < 0.6 * e_cad, "{e_planar:.3}° vs {e_cad:.3}°");
+
+    let part = generate::cad_part(16);
+    let input = noisy(&part, 0.2, NoiseMode::Normal, 42);
+    let problem = Problem::new(&input, "part").expect("problem");
+    let out = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    assert!(!out.report.planar_restart, "{:?}", out.report.curved_share);
+    assert_eq!(out.report.passes, 2);
 }

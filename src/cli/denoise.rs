@@ -49,6 +49,10 @@ pub struct MethodArgs {
     /// method exactly.
     #[arg(long = "no-fold-repair")]
     pub no_fold_repair: bool,
+    /// Passes of the whole method: pass k >= 2 denoises the previous output with alpha
+    /// times 4^(k-1). Not in the paper; 1 is the paper's single pass. See README "Parameters".
+    #[arg(long, default_value_t = tvdenoise::denoise::PASSES)]
+    pub passes: usize,
 }
 
 impl MethodArgs {
@@ -65,6 +69,7 @@ impl MethodArgs {
             backend: self.backend,
             cg_tolerance: self.cg_tol,
             repair_folds: !self.no_fold_repair,
+            passes: self.passes,
             ..DenoiseOptions::default()
         }
     }
@@ -154,7 +159,7 @@ pub fn run(args: Args) -> Result<()> {
     let prepare_seconds = t.elapsed().as_secs_f64();
 
     let bar = ProgressBar::with_draw_target(
-        Some(opts.max_iterations as u64),
+        Some((opts.max_iterations * opts.passes) as u64),
         ProgressDrawTarget::hidden(),
     );
     bar.set_style(
@@ -234,12 +239,25 @@ fn print_summary(s: &Summary) {
             e.height_noise.1
         );
     }
+    if let Some(c) = r.curved_share {
+        println!(
+            "planes: {:.1}% of the first pass's output is off its dominant planes{}",
+            100.0 * c,
+            if r.planar_restart {
+                ": a shape of planes, so the first pass was run again with the alpha and r above"
+            } else {
+                ""
+            }
+        );
+    }
     println!("backend: {}, solver: {}", r.backend, r.solver);
     println!(
-        "normal filter: {} iterations ({}; weights recomputed in the first {}), final ||N^k - N^(k-1)||^2_V = {:.3e}, {} CG iterations (max relative residual {:.1e})",
+        "normal filter: {} pass{}, {} ALM iterations in all ({}; weights recomputed in the first {} of each pass), final ||N^k - N^(k-1)||^2_V = {:.3e}, {} CG iterations (max relative residual {:.1e})",
+        r.passes,
+        if r.passes == 1 { "" } else { "es" },
         r.iterations,
         if r.converged { "converged" } else { "iteration cap" },
-        r.reweight_iterations.min(r.iterations),
+        r.reweight_iterations,
         r.final_change,
         r.cg_iterations,
         r.cg_max_residual

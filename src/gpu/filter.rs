@@ -191,6 +191,17 @@ pub struct GpuStats {
 }
 
 impl GpuStats {
+    /// Adds the counts of another run (a later pass) to these.
+    pub fn add(&mut self, o: &GpuStats) {
+        self.alm_iterations += o.alm_iterations;
+        self.alm_dispatches += o.alm_dispatches;
+        self.alm_readbacks += o.alm_readbacks;
+        self.alm_submits += o.alm_submits;
+        self.cg_iterations += o.cg_iterations;
+        self.cg_recorded += o.cg_recorded;
+        self.vertex_dispatches += o.vertex_dispatches;
+        self.vertex_readbacks += o.vertex_readbacks;
+    }
     /// Dispatches per ALM iteration.
     pub fn dispatches_per_iteration(&self) -> f64 {
         self.alm_dispatches as f64 / self.alm_iterations.max(1) as f64
