@@ -25,10 +25,12 @@ const FOLD_REPAIR_SUN_ITERATIONS: usize = 5;
 const FOLD_COS: f64 = -0.25;
 
 /// Default number of passes ([`DenoiseOptions::passes`]). A second pass removes what noise
-/// the first left: measured on the 21 inputs of `../shared/data` (α₂ = 4α, same r), it
-/// lowered the MSAE on 17 (by up to 18%, fandisk iso σ = 0.3) and raised it by at most 0.2%
-/// on the others. A third pass (16 α) gained another 0.4–1.6% on six of them for half as much
-/// time again.
+/// the first left: measured on the 21 inputs of `../shared/data` (α₂ = 4α, same r, with the
+/// one-pass rule), it lowered the MSAE on 17 (by up to 18%, fandisk iso σ = 0.3) and raised
+/// it by at most 0.2% on the others. It mostly stops within a few ALM iterations, its input
+/// being close to its answer. A third pass (16 α) gained another 0.4–1.6% on six inputs (iso
+/// σ = 0.2–0.3, impulsive) for 2–4 more iterations; the rule is fitted for two (`--passes 3`
+/// is there to try).
 pub const PASSES: usize = 2;
 
 /// The factor on α from one pass to the next: the later pass's input is much less noisy, so
@@ -492,7 +494,7 @@ pub fn run(
     )?;
     let (mut alpha, mut r) = (alpha, r);
     // A shape of planes only, recognised on the first pass's output where the noise is gone,
-    // wants other parameters than the CAD branch's (see `params::ALPHA_PLANAR`): with both
+    // wants other parameters than the CAD branch's (see `params::PLANAR_ALPHA_FACTOR`): with both
     // estimated, the first pass is run again from the input with them.
     if opts.passes >= 2 && opts.alpha.is_none() && opts.r.is_none() {
         let geometry = Geometry::new(&problem.topology, &positions, &problem.faces);
@@ -521,6 +523,8 @@ pub fn run(
     for pass in 1..opts.passes {
         offset = report.iterations;
         let mut progress_all = |k: usize| progress(offset + k);
+        // The previous pass's normals are not needed any more: free them before this pass.
+        drop(std::mem::take(&mut normals));
         let refined = problem.refined(positions);
         let params = opts.filter_params(alpha * REFINE_ALPHA_FACTOR.powi(pass as i32), r);
         (normals, positions) = run_pass(

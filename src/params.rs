@@ -539,10 +539,12 @@ pub const PLANAR_SHARE_FLAT: f64 = 0.008;
 pub const PLANAR_SHARE_CURVED: f64 = 0.018;
 
 /// α and r for a shape made of planes only: nothing smooth to keep from staircasing, so the
-/// fidelity can be low and r high (Sec. 5.1: large r keeps creases). Measured on cubes of
-/// 4.8k–27k faces (σ = 0.2–0.3 along the normals and isotropic, impulsive): 0.27–0.37°
-/// against 0.62–1.04° with the CAD branch's parameters; the oracle was 0.20–0.29°.
-pub const ALPHA_PLANAR: f64 = 32.0;
+/// fidelity can be lower and r far higher (Sec. 5.1: large r keeps creases). α is this
+/// factor times the rule's (so it still follows the noise level), r is fixed. Measured on
+/// cubes of 3k–27k faces (σ = 0.1–0.3 along the normals and isotropic, impulsive): the
+/// oracle's α was 0.1–2× the rule's, with r 11–48; at 0.4 and 24 the MSAE was 0.26–0.49°
+/// against 0.62–1.04° with the CAD branch's parameters.
+pub const PLANAR_ALPHA_FACTOR: f64 = 0.4;
 pub const R_PLANAR: f64 = 24.0;
 
 /// How planar a first pass's output is, from its [`curved_share`]: 1 for planes only, 0 once
@@ -551,11 +553,11 @@ pub fn planarity(curved_share: f64) -> f64 {
     1.0 - smoothstep((curved_share - PLANAR_SHARE_FLAT) / (PLANAR_SHARE_CURVED - PLANAR_SHARE_FLAT))
 }
 
-/// α and r moved (log scale) towards [`ALPHA_PLANAR`], [`R_PLANAR`] by `planarity`.
+/// α and r moved (log scale) towards [`PLANAR_ALPHA_FACTOR`] α, [`R_PLANAR`] by `planarity`.
 pub fn planar_parameters(alpha: f64, r: f64, planarity: f64) -> (f64, f64) {
     let q = planarity.clamp(0.0, 1.0);
     let mix = |a: f64, b: f64| (a.ln() * (1.0 - q) + b.ln() * q).exp();
-    (mix(alpha, ALPHA_PLANAR), mix(r, R_PLANAR))
+    (mix(alpha, PLANAR_ALPHA_FACTOR * alpha), mix(r, R_PLANAR))
 }
 
 /// A face belongs to a plane when its normal is within this angle (5°) of the plane's.

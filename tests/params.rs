@@ -263,7 +263,7 @@ fn curved_of(m: &Mesh) -> f64 {
 
 #[test]
 fn curved_share_finds_the_planes() {
-    use tvdenoise::params::{planar_parameters, planarity, ALPHA_PLANAR, R_PLANAR};
+    use tvdenoise::params::{planar_parameters, planarity, PLANAR_ALPHA_FACTOR, R_PLANAR};
     // A cube is all planes, a sphere none; the part's bulge is 16% of its area, a share of
     // which is within 5° of its side's plane.
     assert!(curved_of(&generate::cube(12)) < 1e-9);
@@ -291,7 +291,7 @@ fn curved_share_finds_the_planes() {
     let (a, r) = planar_parameters(100.0, 1.0, 0.0);
     assert!((a - 100.0).abs() < 1e-9 && (r - 1.0).abs() < 1e-12);
     let (a, r) = planar_parameters(100.0, 1.0, 1.0);
-    assert!((a - ALPHA_PLANAR).abs() < 1e-9 && (r - R_PLANAR).abs() < 1e-9);
+    assert!((a - PLANAR_ALPHA_FACTOR * 100.0).abs() < 1e-9 && (r - R_PLANAR).abs() < 1e-9);
 }
 
 /// The default run reads the first pass's output: a noisy cube is recognised as planes and
