@@ -39,6 +39,10 @@ fn denoises_the_default_input_and_reports_json() {
     // The estimate says what the surface was taken for and why.
     assert_eq!(v["estimate"]["flatness"], 1.0);
     assert!(v["estimate"]["erosion"].is_null());
+    // Two passes; the part's curved patch keeps it off the planar restart.
+    assert_eq!(v["passes"], 2);
+    assert_eq!(v["planar_restart"], false);
+    assert!(v["curved_share"].as_f64().unwrap() > 0.018);
     let o = bin()
         .args(["denoise", "data/part_noisy.obj", "--force", "-o"])
         .arg(&out)
@@ -46,7 +50,10 @@ fn denoises_the_default_input_and_reports_json() {
         .unwrap();
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
-        text.contains("surface: piecewise-flat (CAD-like)") && text.contains("Gaussian noise"),
+        text.contains("surface: piecewise-flat (CAD-like)")
+            && text.contains("Gaussian noise")
+            && text.contains("planes: ")
+            && text.contains("normal filter: 2 passes"),
         "{text}"
     );
 }
