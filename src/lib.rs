@@ -8,6 +8,11 @@
 //!    variation (eq. 8) with an augmented Lagrangian method (Algorithm 1);
 //! 2. [`vertex_update`]: the vertices are moved to fit the filtered normals (Sun et al. 2007).
 //!
+//! By default both stages run twice, the second time on the first output at 4 α
+//! ([`denoise::PASSES`]), and a shape of planes only is recognised on the first output and
+//! run again with planar parameters ([`params::curved_share`]); neither is in the paper, and
+//! `passes: 1` with α and r given is its method.
+//!
 //! The CPU path (f64) is the reference; [`gpu`] runs the same iteration in WGSL compute
 //! shaders through `wgpu`.
 pub mod denoise;
