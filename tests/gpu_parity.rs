@@ -9,6 +9,8 @@
 //!   CPU's CG and Cholesky runs differ there by more than the GPU and the CPU CG do; the test
 //!   prints both).
 //!
+//! And on a generated noisy cube, the planar restart: both backends recognise it and agree.
+//!
 //! The measured values are printed (`--nocapture`).
 
 use tvdenoise::denoise::{run, Problem};
@@ -169,4 +171,51 @@ fn parity_fandisk() {
 #[test]
 fn parity_bunny() {
     parity("bunny");
+}
+
+/// The planar restart on the GPU: a generated noisy cube is recognised as planes by both
+/// backends (the check reads the first pass's output, so each reads its own), both run the
+/// passes again with the same planar α and r, and their results agree (MSAE within 5%).
+#[test]
+fn parity_planar_restart() {
+    use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
+    let Some(ctx) = context_for_tests("gpu_parity planar restart") else {
+        return;
+    };
+    // 4,800 faces: at 1,728 the crease bands left by the first pass hold 2.9% of the area,
+    // and the cube is not recognised (README "Default against the oracle").
+    let clean = tvdenoise::generate::cube(20);
+    let noisy = add_noise(
+        &clean,
+        &NoiseOptions {
+            sigma: 0.2,
+            mode: NoiseMode::Normal,
+            fraction: 1.0,
+            seed: 3,
+        },
+    )
+    .unwrap();
+    let problem = Problem::new(&noisy, "cube").unwrap();
+    let opts = |backend| DenoiseOptions {
+        backend,
+        repair_folds: false,
+        ..DenoiseOptions::default()
+    };
+    let cpu = run(&problem, &opts(Backend::Cpu), None, &mut |_| {}).unwrap();
+    let gpu = run(&problem, &opts(Backend::Gpu), Some(&ctx), &mut |_| {}).unwrap();
+    for (what, r) in [("cpu", &cpu.report), ("gpu", &gpu.report)] {
+        eprintln!(
+            "planar restart {what}: curved share {:?}, alpha {:.2}, r {:.2}, {} passes",
+            r.curved_share, r.alpha, r.r, r.passes
+        );
+        assert!(r.planar_restart && r.passes == 3, "{what}: {r:?}");
+    }
+    assert!((cpu.report.alpha / gpu.report.alpha - 1.0).abs() < 1e-12);
+    assert!((cpu.report.r / gpu.report.r - 1.0).abs() < 1e-12);
+    let (c, g) = (
+        msae_deg(&cpu.into_mesh(&noisy), &clean),
+        msae_deg(&gpu.into_mesh(&noisy), &clean),
+    );
+    eprintln!("planar restart: MSAE cpu {c:.4} deg, gpu {g:.4} deg");
+    assert!(c < 0.8 && (g - c).abs() < 0.05 * c, "cpu {c} gpu {g}");
 }
