@@ -418,8 +418,7 @@ pub fn run(
 ) -> Result<Denoised> {
     opts.validate()?;
     let (alpha, r) = problem.parameters(opts);
-    let params = opts.filter_params(alpha, r);
-    params.validate()?;
+    opts.filter_params(alpha, r).validate()?;
     let mut report = DenoiseReport {
         n_vertices: problem.topology.n_vertices,
         n_faces: problem.topology.n_faces,
@@ -482,16 +481,8 @@ pub fn run(
             None => "cpu".into(),
         };
     }
-    let mut offset = 0;
-    let mut progress_all = |k: usize| progress(offset + k);
-    let (mut normals, mut positions) = run_pass(
-        problem,
-        &params,
-        opts,
-        device,
-        &mut progress_all,
-        &mut report,
-    )?;
+    let (mut normals, mut positions) =
+        run_pass(problem, alpha, r, opts, device, progress, &mut report)?;
     let (mut alpha, mut r) = (alpha, r);
     // A shape of planes only, recognised on the first pass's output where the noise is gone,
     // wants other parameters than the CAD branch's (see `params::PLANAR_ALPHA_FACTOR`): with both
@@ -506,35 +497,17 @@ pub fn run(
             report.alpha = alpha;
             report.r = r;
             report.planar_restart = true;
-            offset = report.iterations;
-            let mut progress_all = |k: usize| progress(offset + k);
-            let params = opts.filter_params(alpha, r);
-            (normals, positions) = run_pass(
-                problem,
-                &params,
-                opts,
-                device,
-                &mut progress_all,
-                &mut report,
-            )?;
+            (normals, positions) =
+                run_pass(problem, alpha, r, opts, device, progress, &mut report)?;
         }
     }
     // Refinement passes (not in the paper): the previous output is the new input, α grows.
     for pass in 1..opts.passes {
-        offset = report.iterations;
-        let mut progress_all = |k: usize| progress(offset + k);
         // The previous pass's normals are not needed any more: free them before this pass.
         drop(std::mem::take(&mut normals));
         let refined = problem.refined(positions);
-        let params = opts.filter_params(alpha * REFINE_ALPHA_FACTOR.powi(pass as i32), r);
-        (normals, positions) = run_pass(
-            &refined,
-            &params,
-            opts,
-            device,
-            &mut progress_all,
-            &mut report,
-        )?;
+        let alpha_k = alpha * REFINE_ALPHA_FACTOR.powi(pass as i32);
+        (normals, positions) = run_pass(&refined, alpha_k, r, opts, device, progress, &mut report)?;
     }
     report.n_folded_input = problem.n_folded_input;
     if positions.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
@@ -562,17 +535,22 @@ pub fn run(
     })
 }
 
-/// One pass of the method on `problem`: filter the normals (Algorithm 1), update the
-/// vertices (Sun et al.), repair folds. Returns the filtered normals and the new positions
-/// (normalised frame) and adds the pass's counts and times to `report`.
+/// One pass of the method on `problem` at α and r: filter the normals (Algorithm 1), update
+/// the vertices (Sun et al.), repair folds. Returns the filtered normals and the new positions
+/// (normalised frame) and adds the pass's counts and times to `report`; `progress` is called
+/// with the ALM iterations of all passes so far.
 fn run_pass(
     problem: &Problem,
-    params: &FilterParams,
+    alpha: f64,
+    r: f64,
     opts: &DenoiseOptions,
     device: Option<&crate::gpu::GpuContext>,
     progress: &mut dyn FnMut(usize),
     report: &mut DenoiseReport,
 ) -> Result<(Vec<V3>, Vec<V3>)> {
+    let params = &opts.filter_params(alpha, r);
+    let offset = report.iterations;
+    let progress = &mut |k: usize| progress(offset + k);
     let topo = &problem.topology;
     let first = report.passes == 0;
     let (normals, mut positions, filter) = if let Some(ctx) = device {
