@@ -416,6 +416,26 @@ pub fn height_noise(
 /// Cube-map resolution of [`normal_spread`]'s histogram: 6 × 12 × 12 bins (≈ 7° each).
 pub const SPREAD_BINS: usize = 12;
 
+/// The bin of direction `v` on the cube map of 6 × [`SPREAD_BINS`]² bins (the face of its
+/// largest coordinate, then a square grid on that face); `None` for a zero vector.
+fn cube_map_bin(v: &V3) -> Option<usize> {
+    let res = SPREAD_BINS;
+    let ax = if v[0].abs() >= v[1].abs() && v[0].abs() >= v[2].abs() {
+        0
+    } else if v[1].abs() >= v[2].abs() {
+        1
+    } else {
+        2
+    };
+    let m = v[ax].abs();
+    if m == 0.0 {
+        return None;
+    }
+    let cell = |c: f64| (((c / m + 1.0) * 0.5 * res as f64) as usize).min(res - 1);
+    let side = ax * 2 + usize::from(v[ax] > 0.0);
+    Some((side * res + cell(v[(ax + 1) % 3])) * res + cell(v[(ax + 2) % 3]))
+}
+
 /// How evenly the normals `n` cover the sphere of directions: the exponential of the
 /// area-weighted entropy of their histogram over a cube map of 6 × [`SPREAD_BINS`]² bins,
 /// divided by the number of bins. A shape made of a few planes fills a few bins (≈ 0.05–0.2
@@ -427,21 +447,13 @@ pub fn normal_spread(areas: &[f64], n: &[V3]) -> f64 {
     let mut bins = vec![0.0f64; 6 * res * res];
     let mut total = 0.0;
     for (&a, v) in areas.iter().zip(n) {
-        let ax = if v[0].abs() >= v[1].abs() && v[0].abs() >= v[2].abs() {
-            0
-        } else if v[1].abs() >= v[2].abs() {
-            1
-        } else {
-            2
-        };
-        let m = v[ax].abs();
-        if m == 0.0 || a.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        if a.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             continue;
         }
-        let cell = |c: f64| (((c / m + 1.0) * 0.5 * res as f64) as usize).min(res - 1);
-        let side = ax * 2 + usize::from(v[ax] > 0.0);
-        bins[(side * res + cell(v[(ax + 1) % 3])) * res + cell(v[(ax + 2) % 3])] += a;
-        total += a;
+        if let Some(b) = cube_map_bin(v) {
+            bins[b] += a;
+            total += a;
+        }
     }
     if total <= 0.0 {
         return 0.0;
@@ -587,20 +599,6 @@ pub fn curved_share(areas: &[f64], n: &[V3]) -> f64 {
         .zip(n)
         .map(|(&a, v)| a > 0.0 && norm(*v) > 0.5)
         .collect();
-    let res = SPREAD_BINS;
-    let bin_of = |v: &V3| -> usize {
-        let ax = if v[0].abs() >= v[1].abs() && v[0].abs() >= v[2].abs() {
-            0
-        } else if v[1].abs() >= v[2].abs() {
-            1
-        } else {
-            2
-        };
-        let m = v[ax].abs();
-        let cell = |c: f64| (((c / m + 1.0) * 0.5 * res as f64) as usize).min(res - 1);
-        let side = ax * 2 + usize::from(v[ax] > 0.0);
-        (side * res + cell(v[(ax + 1) % 3])) * res + cell(v[(ax + 2) % 3])
-    };
     let mean_near = |free: &[bool], d: V3, cos_min: f64| -> V3 {
         let mut s = [0.0; 3];
         for ((&a, v), _) in areas.iter().zip(n).zip(free).filter(|(_, &f)| f) {
@@ -619,9 +617,11 @@ pub fn curved_share(areas: &[f64], n: &[V3]) -> f64 {
     };
     let mut planar = 0.0;
     for _ in 0..PLANE_MAX_COUNT {
-        let mut bins = vec![0.0f64; 6 * res * res];
+        let mut bins = vec![0.0f64; 6 * SPREAD_BINS * SPREAD_BINS];
         for ((&a, v), _) in areas.iter().zip(n).zip(&free).filter(|(_, &f)| f) {
-            bins[bin_of(v)] += a;
+            if let Some(b) = cube_map_bin(v) {
+                bins[b] += a;
+            }
         }
         let Some((top, _)) = bins
             .iter()
@@ -634,7 +634,7 @@ pub fn curved_share(areas: &[f64], n: &[V3]) -> f64 {
         // Start from the mean normal of the top bin, then refine twice.
         let mut d = [0.0; 3];
         for ((&a, v), _) in areas.iter().zip(n).zip(&free).filter(|(_, &f)| f) {
-            if bin_of(v) == top {
+            if cube_map_bin(v) == Some(top) {
                 for c in 0..3 {
                     d[c] += a * v[c];
                 }
