@@ -333,6 +333,9 @@ pub struct DenoiseReport {
     /// Passes run ([`DenoiseOptions::passes`], plus the first again after a planar restart);
     /// the counts and times below are their sums.
     pub passes: usize,
+    /// The stopping threshold ε of the passes that made the output (the caller's, or
+    /// [`crate::params::planar_eps`] of it after a planar restart).
+    pub eps: f64,
     /// [`crate::params::curved_share`] of the first pass's output (when α and r were both
     /// estimated and more than one pass was asked for).
     pub curved_share: Option<f64>,
@@ -433,6 +436,7 @@ pub fn run(
         estimate: Some(problem.estimate),
         alpha,
         r,
+        eps: opts.eps,
         alpha_estimated: opts.alpha.is_none(),
         r_estimated: opts.r.is_none(),
         reweight_iterations: opts.reweight_iterations,
@@ -484,6 +488,8 @@ pub fn run(
     let (mut normals, mut positions) =
         run_pass(problem, alpha, r, opts, device, progress, &mut report)?;
     let (mut alpha, mut r) = (alpha, r);
+    // The options of the passes that leave the output (ε changes with a planar restart).
+    let mut opts_out = opts.clone();
     // A shape of planes only, recognised on the first pass's output where the noise is gone,
     // wants other parameters than the CAD branch's (see `params::PLANAR_ALPHA_FACTOR`): with both
     // estimated, the first pass is run again from the input with them.
@@ -497,8 +503,12 @@ pub fn run(
             report.alpha = alpha;
             report.r = r;
             report.planar_restart = true;
+            opts_out.eps = crate::params::planar_eps(opts.eps, q);
+            report.eps = opts_out.eps;
+            // The discarded first run's convergence says nothing about the output.
+            report.converged = true;
             (normals, positions) =
-                run_pass(problem, alpha, r, opts, device, progress, &mut report)?;
+                run_pass(problem, alpha, r, &opts_out, device, progress, &mut report)?;
         }
     }
     // Refinement passes (not in the paper): the previous output is the new input, α grows.
@@ -507,7 +517,15 @@ pub fn run(
         drop(std::mem::take(&mut normals));
         let refined = problem.refined(positions);
         let alpha_k = alpha * REFINE_ALPHA_FACTOR.powi(pass as i32);
-        (normals, positions) = run_pass(&refined, alpha_k, r, opts, device, progress, &mut report)?;
+        (normals, positions) = run_pass(
+            &refined,
+            alpha_k,
+            r,
+            &opts_out,
+            device,
+            progress,
+            &mut report,
+        )?;
     }
     report.n_folded_input = problem.n_folded_input;
     if positions.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
@@ -564,12 +582,17 @@ fn run_pass(
         }
         (out.normals, out.positions, out.filter)
     } else {
-        report.solver = match params.solver {
-            SolverKind::Cholesky => "cholesky (faer, AMD)".into(),
-            SolverKind::Cg => "cg (Jacobi, f64)".into(),
-        };
         let mut filter = NormalFilter::new(topo, &problem.geometry, *params)?;
         let (normals, f) = filter.run(&problem.normals_in, &mut *progress)?;
+        // `auto` may pick another solver per pass: the report lists each one used.
+        let name = f.solver.describe();
+        if !report.solver.split(" + ").any(|s| s == name) {
+            report.solver = if report.solver.is_empty() {
+                name.to_string()
+            } else {
+                format!("{} + {name}", report.solver)
+            };
+        }
         let t = Instant::now();
         let mut positions = problem.positions.clone();
         crate::vertex_update::update_vertices(

@@ -58,7 +58,7 @@ impl Default for FilterParams {
             max_iterations: 70,
             eps: 1e-5,
             reweight_iterations: REWEIGHT_ITERATIONS,
-            solver: SolverKind::Cg,
+            solver: SolverKind::Auto,
             cg_tolerance: 1e-6,
             cg_max_iterations: 500,
         }
@@ -114,6 +114,8 @@ pub struct FilterReport {
     pub final_change: f64,
     /// True when the stopping rule (not the cap K) ended the loop.
     pub converged: bool,
+    /// The solver that ran (never [`SolverKind::Auto`] on the CPU: what it resolved to).
+    pub solver: SolverKind,
     /// CG iterations over all solves (0 for Cholesky).
     pub cg_iterations: usize,
     /// Largest CG relative residual seen at the end of a solve.
@@ -232,6 +234,7 @@ pub struct NormalFilter<'a> {
     topo: &'a Topology,
     geom: &'a Geometry,
     params: FilterParams,
+    kind: SolverKind,
     solver: Box<dyn NSolver + 'a>,
     /// `Dᵀ L` as a CSR matrix (faces × jump edges), so the right-hand side is one SpMV.
     dtl: nalgebra_sparse::CsrMatrix<f64>,
@@ -265,9 +268,10 @@ impl<'a> NormalFilter<'a> {
         params.validate()?;
         let t0 = std::time::Instant::now();
         let a = SystemMatrix::assemble(topo, geom, params.alpha, params.r);
-        let solver: Box<dyn NSolver> = match params.solver {
+        let kind = params.solver.resolve(topo, geom, params.alpha, params.r);
+        let solver: Box<dyn NSolver> = match kind {
             SolverKind::Cholesky => Box::new(CholeskySolver::new(&a)?),
-            SolverKind::Cg => Box::new(CgSolver::new(
+            SolverKind::Cg | SolverKind::Auto => Box::new(CgSolver::new(
                 a,
                 params.cg_tolerance,
                 params.cg_max_iterations,
@@ -279,6 +283,7 @@ impl<'a> NormalFilter<'a> {
             topo,
             geom,
             params,
+            kind,
             solver,
             dtl,
             fidelity: Vec::new(),
@@ -395,6 +400,7 @@ impl<'a> NormalFilter<'a> {
         let t0 = std::time::Instant::now();
         let mut state = self.initial_state(n_in);
         let mut report = FilterReport {
+            solver: self.kind,
             setup_seconds: self.setup_seconds,
             ..Default::default()
         };

@@ -559,6 +559,18 @@ pub const PLANAR_SHARE_CURVED: f64 = 0.018;
 pub const PLANAR_ALPHA_FACTOR: f64 = 0.4;
 pub const R_PLANAR: f64 = 24.0;
 
+/// The planar restart's stopping threshold ε (Algorithm 1, step 5) as a factor on the
+/// caller's ε. At r = 24 the ALM settles slowly: the change per iteration falls below the
+/// paper's 1e-5 while the planes are still flattening, so the result hung on the iteration at
+/// which it stopped (a cube of 9.6k faces, σ = 0.1: α 90.5 stopped at iteration 36, MSAE
+/// 0.220°; α 95.1 at 34, 0.250°). A piecewise-planar shape is exactly what the TV model's
+/// minimiser reproduces, so running closer to it only helps (unlike on curved shapes, where
+/// the early stop is part of the regularisation). Measured on 7 cubes and an irregular one:
+/// factors 1 / 0.1 / 0.01 gave cube40 σ = 0.1 0.220 / 0.134 / 0.088°, cube12k impulsive
+/// 0.261 / 0.160 / 0.140°, the irregular cube σ = 0.2 0.285 / 0.217 / 0.166°, and a ±5%
+/// change of α or r then moves the MSAE by under 3.2% on 6 of them (up to 13.7% at 1).
+pub const PLANAR_EPS_FACTOR: f64 = 0.01;
+
 /// How planar a first pass's output is, from its [`curved_share`]: 1 for planes only, 0 once
 /// a curved patch holds [`PLANAR_SHARE_CURVED`] of the area.
 pub fn planarity(curved_share: f64) -> f64 {
@@ -570,6 +582,11 @@ pub fn planar_parameters(alpha: f64, r: f64, planarity: f64) -> (f64, f64) {
     let q = planarity.clamp(0.0, 1.0);
     let mix = |a: f64, b: f64| (a.ln() * (1.0 - q) + b.ln() * q).exp();
     (mix(alpha, PLANAR_ALPHA_FACTOR * alpha), mix(r, R_PLANAR))
+}
+
+/// ε moved (log scale) towards [`PLANAR_EPS_FACTOR`] ε by `planarity`.
+pub fn planar_eps(eps: f64, planarity: f64) -> f64 {
+    eps * PLANAR_EPS_FACTOR.powf(planarity.clamp(0.0, 1.0))
 }
 
 /// A face belongs to a plane when its normal is within this angle (5°) of the plane's.

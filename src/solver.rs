@@ -105,8 +105,74 @@ pub enum SolverKind {
     /// Sparse LLᵀ with AMD ordering, factored once (exact; the paper's choice).
     Cholesky,
     /// Warm-started Jacobi-preconditioned CG (mirrors the GPU path).
-    #[default]
     Cg,
+    /// Per pass: [`Cholesky`](Self::Cholesky) where the system is so weakly diagonally
+    /// dominant that the Jacobi CG would crawl ([`diagonal_margin`] below
+    /// [`AUTO_CHOLESKY_MARGIN`], up to [`AUTO_CHOLESKY_MAX_FACES`] faces), [`Cg`](Self::Cg)
+    /// otherwise.
+    #[default]
+    Auto,
+}
+
+/// [`SolverKind::Auto`] factors the matrix below this [`diagonal_margin`]. The Jacobi CG's
+/// iterations per ALM step grow like `1 / √margin` (measured, warm started, relative
+/// residual 1e-6: fandisk at 0.47 needs 10, the generated part of 1M faces at 0.077 needs 24,
+/// a planar cube of 173k faces at r = 24 and 0.002 needs 100), while a factored solve costs
+/// about as much as 5–10 CG iterations. At 0.077 the factor already won by 11% (1M faces,
+/// 40.9 s against 45.8 s) but took 1.6 × the memory; at 0.002 it won 3.4 × (4.6 s against
+/// 15.5 s). So the switch sits below every margin measured on non-planar inputs (0.05 and up).
+pub const AUTO_CHOLESKY_MARGIN: f64 = 0.03;
+
+/// [`SolverKind::Auto`] stays with the CG above this many faces: the factor's memory
+/// (about 1.4 kB per face at 1M faces, against 0.8 kB for the CG path) is then gigabytes.
+pub const AUTO_CHOLESKY_MAX_FACES: usize = 2_000_000;
+
+/// How far `α S + r Dᵀ L D` is from a pure graph Laplacian: `α Σ_τ s_τ / (r Σ_τ Σ_{e ∋ τ} l_e)`,
+/// the diagonal's share beyond the off-diagonal sums (0 is singular; a row is strictly
+/// dominant by `1 +` its own ratio). The Jacobi CG's convergence follows it.
+pub fn diagonal_margin(topo: &Topology, geom: &Geometry, alpha: f64, r: f64) -> f64 {
+    let area: f64 = geom.areas.iter().sum();
+    let edges: f64 = 2.0 * geom.jump_lengths.iter().sum::<f64>();
+    if edges > 0.0 && r > 0.0 && topo.n_faces > 0 {
+        alpha * area / (r * edges)
+    } else {
+        f64::INFINITY
+    }
+}
+
+impl SolverKind {
+    /// The solver [`Auto`](Self::Auto) stands for on this system; the others stand for
+    /// themselves.
+    pub fn resolve(self, topo: &Topology, geom: &Geometry, alpha: f64, r: f64) -> SolverKind {
+        match self {
+            SolverKind::Auto
+                if topo.n_faces <= AUTO_CHOLESKY_MAX_FACES
+                    && diagonal_margin(topo, geom, alpha, r) < AUTO_CHOLESKY_MARGIN =>
+            {
+                SolverKind::Cholesky
+            }
+            SolverKind::Auto => SolverKind::Cg,
+            other => other,
+        }
+    }
+
+    /// Whether a run on `n_faces` faces may factor the matrix (for memory estimates).
+    pub fn may_factor(self, n_faces: usize) -> bool {
+        match self {
+            SolverKind::Cholesky => true,
+            SolverKind::Cg => false,
+            SolverKind::Auto => n_faces <= AUTO_CHOLESKY_MAX_FACES,
+        }
+    }
+
+    /// How reports name it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            SolverKind::Cholesky => "cholesky (faer, AMD)",
+            SolverKind::Cg => "cg (Jacobi, f64)",
+            SolverKind::Auto => "auto",
+        }
+    }
 }
 
 impl std::str::FromStr for SolverKind {
@@ -115,9 +181,10 @@ impl std::str::FromStr for SolverKind {
         match s {
             "cholesky" => Ok(SolverKind::Cholesky),
             "cg" => Ok(SolverKind::Cg),
+            "auto" => Ok(SolverKind::Auto),
             other => Err(Error::param(
                 "solver",
-                format!("'{other}' is not one of cholesky, cg"),
+                format!("'{other}' is not one of auto, cholesky, cg"),
             )),
         }
     }

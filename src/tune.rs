@@ -42,6 +42,9 @@ impl std::str::FromStr for TuneMetric {
 pub struct Sample {
     pub alpha: f64,
     pub r: f64,
+    /// The stopping threshold ε the output's passes ran with (see
+    /// [`crate::denoise::DenoiseReport::eps`]).
+    pub eps: f64,
     /// Mean face-normal angle (degrees).
     pub msae_deg: f64,
     /// E_v2 (only computed when the metric is ev2; NaN otherwise).
@@ -95,7 +98,7 @@ fn evaluate_options(
     metric: TuneMetric,
 ) -> Result<Sample> {
     let done = run(problem, opts, None, &mut |_| {})?;
-    let (alpha, r) = (done.report.alpha, done.report.r);
+    let (alpha, r, eps) = (done.report.alpha, done.report.r, done.report.eps);
     let out = done.into_mesh(noisy);
     let angles = metrics::face_normal_angles(&out, clean)?;
     let msae_deg = angles.iter().sum::<f64>() / angles.len().max(1) as f64;
@@ -106,6 +109,7 @@ fn evaluate_options(
     Ok(Sample {
         alpha,
         r,
+        eps,
         msae_deg,
         ev2,
     })
@@ -141,6 +145,11 @@ pub fn tune(
         ..base.clone()
     };
     let default = evaluate_options(&problem, noisy, clean, &open, metric)?;
+    // The search runs the passes the default ended with: after a planar restart, at its ε.
+    let base = &DenoiseOptions {
+        eps: default.eps,
+        ..base.clone()
+    };
     let mut samples = vec![default];
     let grid = |ca: f64,
                 cr: f64,

@@ -4,7 +4,7 @@
 use tvdenoise::denoise::Problem;
 use tvdenoise::generate;
 use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
-use tvdenoise::params::{default_parameters, normal_spread, ShapeClass};
+use tvdenoise::params::{self, default_parameters, normal_spread, ShapeClass};
 use tvdenoise::Mesh;
 
 fn noisy(mesh: &Mesh, sigma: f64, mode: NoiseMode, seed: u64) -> Mesh {
@@ -307,6 +307,9 @@ fn a_cube_gets_the_planar_parameters_and_the_part_does_not() {
     assert!(planar.report.planar_restart);
     assert_eq!(planar.report.passes, 3);
     assert!(planar.report.curved_share.is_some_and(|c| c < 0.008));
+    // Planes only: the restarted passes run to the tighter ε.
+    let eps = DenoiseOptions::default().eps;
+    assert!((planar.report.eps / (eps * params::PLANAR_EPS_FACTOR) - 1.0).abs() < 1e-12);
     let (a0, r0) = problem.parameters(&DenoiseOptions::default());
     let without = DenoiseOptions {
         alpha: Some(a0),
@@ -330,4 +333,20 @@ fn a_cube_gets_the_planar_parameters_and_the_part_does_not() {
     let out = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
     assert!(!out.report.planar_restart, "{:?}", out.report.curved_share);
     assert_eq!(out.report.passes, 2);
+    assert_eq!(out.report.eps, eps);
+}
+
+#[test]
+fn the_planar_eps_blends_with_the_planarity() {
+    let eps = 1e-5;
+    assert_eq!(params::planar_eps(eps, 0.0), eps);
+    assert!((params::planar_eps(eps, 1.0) / (eps * params::PLANAR_EPS_FACTOR) - 1.0).abs() < 1e-12);
+    let half = params::planar_eps(eps, 0.5);
+    assert!(
+        half < eps && half > eps * params::PLANAR_EPS_FACTOR,
+        "{half}"
+    );
+    // Out-of-range planarity is clamped, not extrapolated.
+    assert_eq!(params::planar_eps(eps, -1.0), eps);
+    assert_eq!(params::planar_eps(eps, 2.0), params::planar_eps(eps, 1.0));
 }

@@ -35,8 +35,10 @@ pub struct MethodArgs {
     /// Sun et al. vertex-update iterations.
     #[arg(long = "vertex-iters", default_value_t = 35)]
     pub vertex_iters: usize,
-    /// N-subproblem solver on the CPU: cholesky (exact, factored once) or cg (Jacobi PCG).
-    #[arg(long, default_value = "cg")]
+    /// N-subproblem solver on the CPU: auto (per pass: cholesky where the system is weakly
+    /// diagonally dominant, as with planar shapes, cg otherwise), cholesky (exact, factored
+    /// once) or cg (Jacobi PCG). The GPU always runs its Jacobi PCG.
+    #[arg(long, default_value = "auto")]
     pub solver: SolverKind,
     /// Where to run: cpu, gpu (an error without an adapter) or auto (GPU when present).
     #[arg(long, default_value = "cpu")]
@@ -123,7 +125,7 @@ pub fn run(args: Args) -> Result<()> {
         let need = resources::estimate_cpu_bytes(
             mesh.n_vertices(),
             mesh.n_faces(),
-            opts.solver == SolverKind::Cholesky,
+            opts.solver.may_factor(mesh.n_faces()),
         );
         let avail = resources::available_bytes();
         if !args.quiet && !args.json {
@@ -244,9 +246,12 @@ fn print_summary(s: &Summary) {
             "planes: {:.1}% of the first pass's output is off its dominant planes{}",
             100.0 * c,
             if r.planar_restart {
-                ": a shape of planes, so the first pass was run again with the alpha and r above"
+                format!(
+                    ": a shape of planes, so the first pass was run again with the alpha and r above and eps = {:.1e}",
+                    r.eps
+                )
             } else {
-                ""
+                String::new()
             }
         );
     }
