@@ -336,7 +336,7 @@ pub struct DenoiseReport {
     /// The stopping threshold ε of the passes that made the output (the caller's, or
     /// [`crate::params::planar_eps`] of it after a planar restart).
     pub eps: f64,
-    /// [`crate::params::curved_share`] of the first pass's output (when α and r were both
+    /// [`crate::params::curved_share_off_creases`] of the first pass's output (when α and r were both
     /// estimated and more than one pass was asked for).
     pub curved_share: Option<f64>,
     /// Whether the first pass was run again with planar parameters (α and r above are those).
@@ -495,7 +495,7 @@ pub fn run(
     // estimated, the first pass is run again from the input with them.
     if opts.passes >= 2 && opts.alpha.is_none() && opts.r.is_none() {
         let geometry = Geometry::new(&problem.topology, &positions, &problem.faces);
-        let share = crate::params::curved_share(&geometry.areas, &geometry.normals);
+        let share = crate::params::curved_share_off_creases(&problem.topology, &geometry);
         let q = crate::params::planarity(share);
         report.curved_share = Some(share);
         if q > 0.0 {

@@ -16,7 +16,8 @@
 //! every x > 0 (NOTES.md), so only the x ≥ 350 branch is used. See README "Parameters" for
 //! the measurements behind every constant.
 
-use crate::operators::{dot, norm, V3};
+use crate::operators::{dot, norm, Geometry, V3};
+use crate::topology::Topology;
 
 /// The similarity that maps input coordinates to the normalised frame: `(x − center) / scale`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -542,13 +543,60 @@ pub fn smooth_normals(
     n
 }
 
-/// [`curved_share`] of a first pass's output below this is a fully planar shape, above
-/// [`PLANAR_SHARE_CURVED`] not planar, blended between. Measured on first-pass outputs: cubes
-/// 0.000–0.0012 at 4.8k–27k faces and 0.011 at 3k (its crease bands are a larger share),
-/// the generated part (a 16% curved patch)
-/// 0.022–0.039, fandisk 0.09–0.25, bunny 0.94, a sphere 0.998.
-pub const PLANAR_SHARE_FLAT: f64 = 0.008;
-pub const PLANAR_SHARE_CURVED: f64 = 0.018;
+/// [`curved_share_off_creases`] of a first pass's output below this is a fully planar shape,
+/// above [`PLANAR_SHARE_CURVED`] not planar, blended between. Measured on first-pass outputs:
+/// cubes and boxes 0.0000–0.0110 (1.5k–27k faces, regular and irregular triangulations, all
+/// noise modes; the most on a 1.5k-face box under isotropic σ = 0.2), the generated part (a 16%
+/// curved patch) 0.0157–0.060 at 7k–60k faces, fandisk 0.07 and up, bunny 0.94, a sphere
+/// 0.998. The part at 4k faces reads 0.018–0.165 but for one noise sample of ten (impulsive,
+/// 0.0097): there it is taken for planes (README "Default against the oracle").
+pub const PLANAR_SHARE_FLAT: f64 = 0.012;
+pub const PLANAR_SHARE_CURVED: f64 = 0.0145;
+
+/// Faces with a neighbour more than this (20°) away are crease faces; they and their
+/// neighbours are left out of [`curved_share_off_creases`].
+pub const CREASE_BAND_DEG: f64 = 20.0;
+
+/// [`curved_share`] over the faces away from creases: not within one face of a pair of
+/// neighbours more than [`CREASE_BAND_DEG`] apart. A first pass leaves a band of tilted faces
+/// along each crease (the vertex update rounds it over a face or two), and on a coarse or
+/// very noisy cube that band alone held up to 3.3% of the area, more than the part's curved
+/// patch (2.1–6.6%): the two could not be told apart. Without the bands (the crease faces and
+/// one ring around them) cubes and boxes read at most 1.1% and the part 1.6% or more. A
+/// curved patch's faces meet their neighbours at a few degrees and stay in.
+pub fn curved_share_off_creases(topo: &Topology, geometry: &Geometry) -> f64 {
+    let limit = 2.0 * (CREASE_BAND_DEG.to_radians() / 2.0).sin();
+    let mut crease = vec![false; topo.n_faces];
+    for e in &topo.jump_edges {
+        let (a, b) = (e.faces[0] as usize, e.faces[1] as usize);
+        let (x, y) = (geometry.normals[a], geometry.normals[b]);
+        let j = [
+            x[0] - e.sign * y[0],
+            x[1] - e.sign * y[1],
+            x[2] - e.sign * y[2],
+        ];
+        if norm(j) > limit {
+            crease[a] = true;
+            crease[b] = true;
+        }
+    }
+    // One ring more: the band's outer faces lean by less than the limit.
+    let mut band = crease.clone();
+    for e in &topo.jump_edges {
+        let (a, b) = (e.faces[0] as usize, e.faces[1] as usize);
+        if crease[a] || crease[b] {
+            band[a] = true;
+            band[b] = true;
+        }
+    }
+    let areas: Vec<f64> = geometry
+        .areas
+        .iter()
+        .zip(&band)
+        .map(|(&s, &c)| if c { 0.0 } else { s })
+        .collect();
+    curved_share(&areas, &geometry.normals)
+}
 
 /// α and r for a shape made of planes only: nothing smooth to keep from staircasing, so the
 /// fidelity can be lower and r far higher (Sec. 5.1: large r keeps creases). α is this

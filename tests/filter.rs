@@ -113,7 +113,14 @@ fn a_second_pass_refines_the_first() {
         ..Default::default()
     };
     let first = run(&problem, &one, None, &mut |_| {}).unwrap();
-    let two = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).unwrap();
+    // α and r given: the planar check (which would take this cube for planes and start
+    // over) stays out, so the passes are the rule's first and its refinement.
+    let given = DenoiseOptions {
+        alpha: Some(alpha),
+        r: Some(r),
+        ..Default::default()
+    };
+    let two = run(&problem, &given, None, &mut |_| {}).unwrap();
     assert_eq!(first.report.passes, 1);
     assert_eq!(two.report.passes, 2);
     // Pass 2 by hand: pass 1's output as a new input, at 4 α.

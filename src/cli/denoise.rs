@@ -243,7 +243,7 @@ fn print_summary(s: &Summary) {
     }
     if let Some(c) = r.curved_share {
         println!(
-            "planes: {:.1}% of the first pass's output is off its dominant planes{}",
+            "planes: {:.1}% of the first pass's output is off its dominant planes (crease bands left out){}",
             100.0 * c,
             if r.planar_restart {
                 format!(
