@@ -54,6 +54,19 @@ pub fn lattice_box(nx: usize, ny: usize, nz: usize) -> Mesh {
     Mesh::new(positions, faces)
 }
 
+/// A 2 × 1 × 0.6 block of planes only (the [`cad_part`] without its step and bulge); `n`
+/// grid cells per unit length.
+pub fn block(n: usize) -> Mesh {
+    let n = n.max(2);
+    let (nx, ny, nz) = (2 * n, n, (3 * n).div_ceil(5));
+    let mut m = lattice_box(nx, ny, nz);
+    let s = 1.0 / n as f64;
+    for p in &mut m.positions {
+        *p = [p[0] * s, p[1] * s, p[2] * s];
+    }
+    m
+}
+
 /// A cube of side 1 with `n × n` squares per side (`12 n²` faces, `6 n² + 2` vertices).
 pub fn cube(n: usize) -> Mesh {
     let mut m = lattice_box(n, n, n);
@@ -136,4 +149,132 @@ pub fn cad_part(n: usize) -> Mesh {
 pub fn cad_part_with_faces(target_faces: usize) -> Mesh {
     let n = ((target_faces as f64 / 15.2).sqrt().round() as usize).max(4);
     cad_part(n)
+}
+
+/// Moves the vertices of `mesh` along its surface by a Gaussian of `amount` × the mean edge
+/// length (seeded: the same mesh everywhere), which turns the lattice's near-uniform triangles
+/// into irregular ones (edge lengths vary by ±28% at 0.35) while keeping every plane a plane
+/// and every crease where it was: a vertex inside a plane moves within it, one on a smooth
+/// region (incident normals within 8° of their mean) moves in its tangent plane, and crease
+/// and corner vertices stay. Moves that would tilt a face by more than 8° (only faces on a
+/// smooth region can tilt at all) or make it thin
+/// (quality `4√3 A / Σ l²` below 0.2, or below the face's own) are halved, then taken back. The result is a new clean shape (its
+/// smooth regions are resampled, not exactly the old surface).
+pub fn jitter(mesh: &Mesh, amount: f64, seed: u64) -> Mesh {
+    use crate::noise::face_cross;
+    let unit = |v: [f64; 3]| {
+        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        if l > 0.0 {
+            [v[0] / l, v[1] / l, v[2] / l]
+        } else {
+            [0.0; 3]
+        }
+    };
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let normal_of = |p: &[[f64; 3]], f: &[u32; 3]| {
+        unit(face_cross(
+            p[f[0] as usize],
+            p[f[1] as usize],
+            p[f[2] as usize],
+        ))
+    };
+    let p0 = &mesh.positions;
+    let normals: Vec<[f64; 3]> = mesh.faces.iter().map(|f| normal_of(p0, f)).collect();
+    let mut incident: Vec<Vec<usize>> = vec![Vec::new(); p0.len()];
+    let mut edge_sum = 0.0;
+    for (i, f) in mesh.faces.iter().enumerate() {
+        for k in 0..3 {
+            incident[f[k] as usize].push(i);
+            let (a, b) = (p0[f[k] as usize], p0[f[(k + 1) % 3] as usize]);
+            edge_sum +=
+                ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+        }
+    }
+    let step = amount * edge_sum / (3 * mesh.faces.len()).max(1) as f64;
+    let smooth = 8f64.to_radians().cos();
+    let tilt = 8f64.to_radians().cos();
+    let mut rng = crate::noise::Rng::new(seed);
+    let mut moves = vec![[0.0; 3]; p0.len()];
+    for (v, faces) in incident.iter().enumerate() {
+        // Three deviates per vertex whether it moves or not, so the stream does not depend
+        // on the classification.
+        let g = [rng.gaussian(), rng.gaussian(), rng.gaussian()];
+        let Some(&first) = faces.first() else {
+            continue;
+        };
+        let n0 = normals[first];
+        let planar = faces.iter().all(|&f| dot(normals[f], n0) > 1.0 - 1e-9);
+        let mean = unit(faces.iter().fold([0.0; 3], |s, &f| {
+            [
+                s[0] + normals[f][0],
+                s[1] + normals[f][1],
+                s[2] + normals[f][2],
+            ]
+        }));
+        let tangent_to = if planar {
+            n0
+        } else if faces.iter().all(|&f| dot(normals[f], mean) > smooth) {
+            mean
+        } else {
+            continue;
+        };
+        let t = [g[0] * step, g[1] * step, g[2] * step];
+        let d = dot(t, tangent_to);
+        moves[v] = [
+            t[0] - d * tangent_to[0],
+            t[1] - d * tangent_to[1],
+            t[2] - d * tangent_to[2],
+        ];
+    }
+    let quality = |p: &[[f64; 3]], f: &[u32; 3]| {
+        let [a, b, c] = f.map(|i| p[i as usize]);
+        let cr = face_cross(a, b, c);
+        let area2 = dot(cr, cr).sqrt();
+        let l2 = |x: [f64; 3], y: [f64; 3]| {
+            (x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)
+        };
+        let sum = l2(a, b) + l2(b, c) + l2(c, a);
+        if sum > 0.0 {
+            2.0 * 3f64.sqrt() * area2 / sum
+        } else {
+            0.0
+        }
+    };
+    // A bad face halves the moves of its vertices (then, after a few halvings, takes them
+    // back), so one bad neighbour does not undo a vertex's whole move.
+    let mut scale = vec![1.0f64; p0.len()];
+    let place = |scale: &[f64]| -> Vec<[f64; 3]> {
+        p0.iter()
+            .zip(&moves)
+            .zip(scale)
+            .map(|((q, m), &s)| [q[0] + s * m[0], q[1] + s * m[1], q[2] + s * m[2]])
+            .collect()
+    };
+    let mut p = place(&scale);
+    for round in 0..8 {
+        let bad: Vec<usize> = mesh
+            .faces
+            .iter()
+            .enumerate()
+            .filter(|(i, f)| {
+                dot(normal_of(&p, f), normals[*i]) < tilt
+                    || quality(&p, f) < quality(p0, f).min(0.2)
+            })
+            .map(|(i, _)| i)
+            .collect();
+        if bad.is_empty() {
+            break;
+        }
+        for i in bad {
+            for &v in &mesh.faces[i] {
+                scale[v as usize] = if round < 5 {
+                    scale[v as usize] * 0.5
+                } else {
+                    0.0
+                };
+            }
+        }
+        p = place(&scale);
+    }
+    Mesh::new(p, mesh.faces.clone())
 }

@@ -225,14 +225,14 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 /// xoshiro256\*\* (Blackman and Vigna 2018), seeded by splitmix64. Fixed algorithm, so the
 /// stream is the same everywhere.
-struct Rng {
+pub(crate) struct Rng {
     s: [u64; 4],
     /// The second deviate of the last polar-method pair.
     spare: Option<f64>,
 }
 
 impl Rng {
-    fn new(seed: u64) -> Self {
+    pub(crate) fn new(seed: u64) -> Self {
         let mut z = seed;
         let mut next = || {
             z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -276,7 +276,7 @@ impl Rng {
     }
 
     /// Standard normal deviate by Marsaglia's polar method.
-    fn gaussian(&mut self) -> f64 {
+    pub(crate) fn gaussian(&mut self) -> f64 {
         if let Some(z) = self.spare.take() {
             return z;
         }

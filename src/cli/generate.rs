@@ -12,6 +12,8 @@ pub enum Shape {
     CadPart,
     /// A unit cube.
     Cube,
+    /// A 2 × 1 × 0.6 block of planes only (the cad-part without its step and bulge).
+    Block,
     /// A unit sphere.
     Sphere,
     /// A unit sphere with bumps (--bump-height, --bumps): smooth, with detail.
@@ -38,6 +40,13 @@ pub struct Args {
     /// bumpy-sphere: their frequency f (bumps about π / f wide).
     #[arg(long, default_value_t = 12.0)]
     pub bumps: f64,
+    /// Move the vertices along the surface by this many mean edge lengths (Gaussian; planes
+    /// stay planes, creases stay): irregular triangles instead of the lattice's. 0: off.
+    #[arg(long, default_value_t = 0.0)]
+    pub jitter: f64,
+    /// Seed of --jitter.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
     /// Overwrite an existing output file.
     #[arg(long)]
     pub force: bool,
@@ -46,13 +55,16 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     check_output(None, &args.output, args.force)?;
     let n = match (args.shape, args.faces) {
-        (Shape::CadPart, Some(f)) => ((f as f64 / 15.2).sqrt().round() as usize).max(4),
+        (Shape::CadPart | Shape::Block, Some(f)) => {
+            ((f as f64 / 15.2).sqrt().round() as usize).max(4)
+        }
         (_, Some(f)) => ((f as f64 / 12.0).sqrt().round() as usize).max(1),
         (_, None) => args.n,
     };
     let mesh = match args.shape {
         Shape::CadPart => generate::cad_part(n),
         Shape::Cube => generate::cube(n),
+        Shape::Block => generate::block(n),
         Shape::Sphere => generate::sphere(n),
         Shape::BumpySphere => {
             let height_ok = args.bump_height.is_finite() && args.bump_height.abs() < 0.5;
@@ -68,6 +80,17 @@ pub fn run(args: Args) -> Result<()> {
             }
             generate::bumpy_sphere(n, args.bump_height, args.bumps)
         }
+    };
+    if !(args.jitter.is_finite() && (0.0..=1.0).contains(&args.jitter)) {
+        return Err(tvdenoise::Error::param(
+            "jitter",
+            format!("must be 0 to 1 (mean edge lengths), got {}", args.jitter),
+        ));
+    }
+    let mesh = if args.jitter > 0.0 {
+        generate::jitter(&mesh, args.jitter, args.seed)
+    } else {
+        mesh
     };
     write_mesh(
         &args.output,

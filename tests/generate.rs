@@ -1,0 +1,111 @@
+//! The project's own shapes: the planar block and the jitter that makes irregular meshes.
+
+use tvdenoise::generate;
+use tvdenoise::operators::Geometry;
+use tvdenoise::topology::Topology;
+use tvdenoise::Mesh;
+
+fn geometry(m: &Mesh) -> (Topology, Geometry) {
+    let t = Topology::new(m.n_vertices(), &m.faces);
+    let g = Geometry::new(&t, &m.positions, &m.faces);
+    (t, g)
+}
+
+fn edge_length_cv(m: &Mesh) -> f64 {
+    let mut l = Vec::new();
+    for f in &m.faces {
+        for k in 0..3 {
+            let (a, b) = (
+                m.positions[f[k] as usize],
+                m.positions[f[(k + 1) % 3] as usize],
+            );
+            l.push(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt());
+        }
+    }
+    let mean = l.iter().sum::<f64>() / l.len() as f64;
+    let var = l.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / l.len() as f64;
+    var.sqrt() / mean
+}
+
+#[test]
+fn the_block_is_a_closed_box_of_planes() {
+    let m = generate::block(10);
+    // 20 × 10 × 6 squares, two triangles each.
+    assert_eq!(m.n_faces(), 2 * 2 * (20 * 10 + 20 * 6 + 10 * 6));
+    let (t, g) = geometry(&m);
+    assert_eq!(t.n_boundary_edges, 0);
+    assert_eq!(t.n_nonmanifold_edges, 0);
+    assert!(tvdenoise::params::curved_share(&g.areas, &g.normals) < 1e-12);
+    let (lo, hi) = m
+        .positions
+        .iter()
+        .fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), p| {
+            (
+                [lo[0].min(p[0]), lo[1].min(p[1]), lo[2].min(p[2])],
+                [hi[0].max(p[0]), hi[1].max(p[1]), hi[2].max(p[2])],
+            )
+        });
+    for (c, want) in [2.0, 1.0, 0.6].iter().enumerate() {
+        assert!(
+            (hi[c] - lo[c] - want).abs() < 1e-12,
+            "side {c}: {}",
+            hi[c] - lo[c]
+        );
+    }
+}
+
+#[test]
+fn jitter_makes_irregular_triangles_and_keeps_planes_and_creases() {
+    let cube = generate::cube(14);
+    let j = generate::jitter(&cube, 0.35, 5);
+    assert_eq!(j.faces, cube.faces);
+    let (cv0, cv1) = (edge_length_cv(&cube), edge_length_cv(&j));
+    eprintln!("edge length variation: lattice {cv0:.3}, jittered {cv1:.3}");
+    assert!(cv1 > cv0 + 0.08, "{cv0} -> {cv1}");
+    let (_, g0) = geometry(&cube);
+    let (_, g1) = geometry(&j);
+    // Planes stay planes: every face keeps its normal (within the 2.6° the jitter allows, in
+    // fact exactly, as the moves are in-plane), and the cube stays all planes.
+    for (a, b) in g0.normals.iter().zip(&g1.normals) {
+        let d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        assert!(d > 1.0 - 1e-9, "a face turned: cos {d}");
+    }
+    assert!(tvdenoise::params::curved_share(&g1.areas, &g1.normals) < 1e-12);
+    assert_eq!(g1.n_degenerate_faces, 0);
+    // Crease and corner vertices (on two or three faces of the cube) stay where they were.
+    for (p, q) in cube.positions.iter().zip(&j.positions) {
+        let on_side = p
+            .iter()
+            .filter(|c| **c < 1e-12 || (**c - 1.0).abs() < 1e-12)
+            .count();
+        if on_side >= 2 {
+            assert_eq!(p, q, "a crease vertex moved");
+        }
+    }
+    // Seeded: the same seed gives the same mesh, another seed another one.
+    assert_eq!(generate::jitter(&cube, 0.35, 5).positions, j.positions);
+    assert_ne!(generate::jitter(&cube, 0.35, 6).positions, j.positions);
+    // No jitter, no change.
+    assert_eq!(generate::jitter(&cube, 0.0, 5).positions, cube.positions);
+}
+
+#[test]
+fn jitter_moves_smooth_regions_in_their_tangent_plane() {
+    let sphere = generate::sphere(32);
+    let j = generate::jitter(&sphere, 0.35, 3);
+    // Radial distance changes only to second order (tangent moves of ~0.35 edge lengths).
+    let h = 2.0 / 32.0;
+    let mut moved = 0;
+    for (p, q) in sphere.positions.iter().zip(&j.positions) {
+        let r = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        assert!((r(q) - r(p)).abs() < 0.1 * h, "{} vs {}", r(q), r(p));
+        if p != q {
+            moved += 1;
+        }
+    }
+    assert!(
+        moved * 2 > sphere.n_vertices(),
+        "{moved} of {}",
+        sphere.n_vertices()
+    );
+}
