@@ -42,7 +42,7 @@ fn denoises_the_default_input_and_reports_json() {
     // Two passes; the part's curved patch keeps it off the planar restart.
     assert_eq!(v["passes"], 2);
     assert_eq!(v["planar_restart"], false);
-    assert!(v["curved_share"].as_f64().unwrap() > 0.018);
+    assert!(v["curved_share"].as_f64().unwrap() > tvdenoise::params::PLANAR_SHARE_CURVED);
     let o = bin()
         .args(["denoise", "data/part_noisy.obj", "--force", "-o"])
         .arg(&out)
@@ -189,4 +189,68 @@ fn bad_mesh_files_give_one_line_errors() {
             "{err}"
         );
     }
+}
+
+#[test]
+fn jitter_writes_an_irregular_copy_and_refuses_bad_requests() {
+    let out = tmp("jittered.obj");
+    let _ = std::fs::remove_file(&out);
+    let o = bin()
+        .args([
+            "jitter",
+            "data/part_clean.obj",
+            "--amount",
+            "0.3",
+            "--seed",
+            "4",
+            "-o",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let a = tvdenoise::mesh::io::read_mesh("data/part_clean.obj".as_ref()).unwrap();
+    let b = tvdenoise::mesh::io::read_mesh(&out).unwrap();
+    assert_eq!(a.faces, b.faces);
+    assert_eq!(
+        b.positions,
+        tvdenoise::generate::jitter(&a, 0.3, 4).positions
+    );
+    assert_ne!(a.positions, b.positions);
+    // No overwrite without --force; the file is left as it was.
+    let before = std::fs::read(&out).unwrap();
+    let o = bin()
+        .args(["jitter", "data/part_clean.obj", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+    assert_eq!(std::fs::read(&out).unwrap(), before);
+    // An amount outside 0..1 and a missing input are one-line errors naming the problem.
+    let o = bin()
+        .args([
+            "jitter",
+            "data/part_clean.obj",
+            "--amount",
+            "3",
+            "--force",
+            "-o",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("amount"));
+    let missing = tmp("no-such-input.obj");
+    let o = bin()
+        .arg("jitter")
+        .arg(&missing)
+        .args(["--force", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no-such-input.obj"));
+    assert_eq!(std::fs::read(&out).unwrap(), before);
 }

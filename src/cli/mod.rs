@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 pub mod denoise;
 pub mod eval;
 pub mod generate;
+pub mod jitter;
 pub mod metrics;
 pub mod noise;
 pub mod parity;
@@ -29,6 +30,8 @@ enum Command {
     Denoise(denoise::Args),
     /// Write one of the project's generated test shapes.
     Generate(generate::Args),
+    /// Move a mesh's vertices along its surface: irregular triangles, same planes and creases.
+    Jitter(jitter::Args),
     /// Add the synthetic Gaussian noise of the paper's Sec. 5 to a mesh.
     Noise(noise::Args),
     /// Error metrics of a denoised mesh against the clean one (MSAE, E_v2, E_vinf; eqs. 18-20).
@@ -56,6 +59,7 @@ pub fn main() -> i32 {
         Command::Denoise(a) => denoise::run(a),
         Command::Generate(a) => generate::run(a),
         Command::Noise(a) => noise::run(a),
+        Command::Jitter(a) => jitter::run(a),
         Command::Metrics(a) => metrics::run(a),
         Command::Parity(a) => parity::run(a),
         Command::Render(a) => render::run(a),
