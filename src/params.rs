@@ -545,13 +545,12 @@ pub fn smooth_normals(
 
 /// [`curved_share_off_creases`] of a first pass's output below this is a fully planar shape,
 /// above [`PLANAR_SHARE_CURVED`] not planar, blended between. Measured on first-pass outputs:
-/// cubes and boxes 0.0000–0.0110 (1.5k–27k faces, regular and irregular triangulations, all
-/// noise modes; the most on a 1.5k-face box under isotropic σ = 0.2), the generated part (a 16%
-/// curved patch) 0.0157–0.060 at 7k–60k faces, fandisk 0.07 and up, bunny 0.94, a sphere
-/// 0.998. The part at 4k faces reads 0.018–0.165 but for one noise sample of ten (impulsive,
-/// 0.0097): there it is taken for planes (README "Default against the oracle").
-pub const PLANAR_SHARE_FLAT: f64 = 0.012;
-pub const PLANAR_SHARE_CURVED: f64 = 0.0145;
+/// cubes and blocks 0.0000–0.0170 (1.5k–27k faces, regular and irregular triangulations, all
+/// noise modes; the most on an irregular 4.8k-face cube under isotropic σ = 0.3 and a 1.5k-face
+/// block under isotropic σ = 0.2), the generated part (a 16% curved patch) 0.075–0.22 (4k–60k
+/// faces, 30 noise samples), fandisk 0.25–0.33, bunny 0.95, bumpy spheres 0.99.
+pub const PLANAR_SHARE_FLAT: f64 = 0.025;
+pub const PLANAR_SHARE_CURVED: f64 = 0.05;
 
 /// Faces with a neighbour more than this (20°) away are crease faces; they and their
 /// neighbours are left out of [`curved_share_off_creases`].
@@ -560,10 +559,10 @@ pub const CREASE_BAND_DEG: f64 = 20.0;
 /// [`curved_share`] over the faces away from creases: not within one face of a pair of
 /// neighbours more than [`CREASE_BAND_DEG`] apart. A first pass leaves a band of tilted faces
 /// along each crease (the vertex update rounds it over a face or two), and on a coarse or
-/// very noisy cube that band alone held up to 3.3% of the area, more than the part's curved
-/// patch (2.1–6.6%): the two could not be told apart. Without the bands (the crease faces and
-/// one ring around them) cubes and boxes read at most 1.1% and the part 1.6% or more. A
-/// curved patch's faces meet their neighbours at a few degrees and stay in.
+/// very noisy cube that band alone held up to 3.3% of the area, as much as the part's curved
+/// patch measured the same way: the two could not be told apart. Without the bands (the
+/// crease faces and one ring around them) cubes and blocks read at most 1.7% and the part 7.5%
+/// or more. A curved patch's faces meet their neighbours at a few degrees and stay in.
 pub fn curved_share_off_creases(topo: &Topology, geometry: &Geometry) -> f64 {
     let limit = 2.0 * (CREASE_BAND_DEG.to_radians() / 2.0).sin();
     let mut crease = vec![false; topo.n_faces];
@@ -639,8 +638,14 @@ pub fn planar_eps(eps: f64, planarity: f64) -> f64 {
 
 /// A face belongs to a plane when its normal is within this angle (5°) of the plane's.
 pub const PLANE_ANGLE_DEG: f64 = 5.0;
-/// Planes smaller than this share of the area (0.5%) are not looked for.
-pub const PLANE_MIN_SHARE: f64 = 0.005;
+/// Plane directions holding less than this share of the area (2%) are not looked for. A
+/// smooth patch has, somewhere, a 5° cone of normals holding a percent of the area: at 0.5%
+/// such cones were taken for planes, and the generated part's 16% curved patch read as
+/// 0.97–6.0% off the planes (once below a noisy cube's 1.7%, which made the part look
+/// planar); at 2% it reads 7.5–22%, while shapes of planes read the same (their planes hold a
+/// sixth or more of the area each). A shape of many small planes reads as curved and keeps
+/// the CAD branch, the safe side.
+pub const PLANE_MIN_SHARE: f64 = 0.02;
 /// At most this many planes are looked for.
 pub const PLANE_MAX_COUNT: usize = 32;
 

@@ -223,17 +223,15 @@ fn the_rule_blends_its_classes_continuously() {
 
 /// The rule against the oracle (a local `tune`, factors 1/2 to 2) on generated shapes of each
 /// class: the default must be within 15% of the best MSAE found (measured: sphere 1.12, part
-/// with isotropic noise 1.03, part with impulsive noise 1.04; the rule of the previous version
-/// gave the sphere 3–9× its oracle's error). The part has 6.1k faces: at 4k (`cad_part(16)`)
-/// this impulsive sample is the one part of the 30 measured that the planar check takes for
-/// planes (1.49×; README "Default against the oracle").
+/// with isotropic noise 1.00, part with impulsive noise 1.04; the rule of the previous version
+/// gave the sphere 3–9× its oracle's error).
 #[test]
 fn the_default_is_near_the_oracle_on_each_class() {
     use tvdenoise::tune::{tune, TuneMetric};
     let cases = [
         ("sphere", generate::sphere(24), 0.2, NoiseMode::Normal),
-        ("part", generate::cad_part(20), 0.2, NoiseMode::Isotropic),
-        ("part", generate::cad_part(20), 0.5, NoiseMode::Impulsive),
+        ("part", generate::cad_part(16), 0.2, NoiseMode::Isotropic),
+        ("part", generate::cad_part(16), 0.5, NoiseMode::Impulsive),
     ];
     for (name, clean, sigma, mode) in cases {
         let noisy = noisy(&clean, sigma, mode, 5);
@@ -267,13 +265,14 @@ fn curved_of(m: &Mesh) -> f64 {
 #[test]
 fn curved_share_finds_the_planes() {
     use tvdenoise::params::{planar_parameters, planarity, PLANAR_ALPHA_FACTOR, R_PLANAR};
-    // A cube is all planes, a sphere none; the part's bulge is 16% of its area, a share of
-    // which is within 5° of its side's plane.
+    // A cube is all planes, a sphere none; the part's bulge is 16% of its area (and its step
+    // a slanted strip too small to count as a plane), a share of which is within 5° of its
+    // side's plane.
     assert!(curved_of(&generate::cube(12)) < 1e-9);
     let sphere = curved_of(&generate::sphere(24));
     assert!(sphere > 0.9, "sphere {sphere}");
     let part = curved_of(&generate::cad_part(16));
-    assert!((0.03..0.16).contains(&part), "part {part}");
+    assert!((0.1..0.25).contains(&part), "part {part}");
     // A rotated cube is still all planes (the directions are found, not assumed).
     let mut cube = generate::cube(12);
     let (c, s) = (0.6f64.cos(), 0.6f64.sin());
@@ -322,8 +321,8 @@ fn the_planar_check_leaves_the_crease_bands_out() {
     // 2,352 faces (14 squares a side) under σ = 0.3: the bands are a large share of the area.
     let (all, off) = first_pass(&noisy(&generate::cube(14), 0.3, NoiseMode::Normal, 65));
     eprintln!("coarse cube: curved share {all:.4}, off the crease bands {off:.4}");
-    assert!(all > PLANAR_SHARE_CURVED, "{all}");
-    assert!(off < PLANAR_SHARE_FLAT, "{off}");
+    assert!(all > PLANAR_SHARE_FLAT, "{all}");
+    assert!(off < 0.5 * PLANAR_SHARE_FLAT, "{off}");
     let (all, off) = first_pass(&noisy(&generate::cad_part(20), 0.2, NoiseMode::Normal, 42));
     eprintln!("part: curved share {all:.4}, off the crease bands {off:.4}");
     assert!(off > PLANAR_SHARE_CURVED, "{off}");
@@ -349,7 +348,10 @@ fn a_cube_gets_the_planar_parameters_and_the_part_does_not() {
     let planar = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
     assert!(planar.report.planar_restart);
     assert_eq!(planar.report.passes, 3);
-    assert!(planar.report.curved_share.is_some_and(|c| c < 0.008));
+    assert!(planar
+        .report
+        .curved_share
+        .is_some_and(|c| c < params::PLANAR_SHARE_FLAT));
     // Planes only: the restarted passes run to the tighter ε.
     let eps = DenoiseOptions::default().eps;
     assert!((planar.report.eps / (eps * params::PLANAR_EPS_FACTOR) - 1.0).abs() < 1e-12);
