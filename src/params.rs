@@ -618,7 +618,7 @@ pub const R_PLANAR: f64 = 24.0;
 /// change of α or r then moves the MSAE by under 3.2% on 6 of them (up to 13.7% at 1).
 pub const PLANAR_EPS_FACTOR: f64 = 0.01;
 
-/// How planar a first pass's output is, from its [`curved_share`]: 1 for planes only, 0 once
+/// How planar a first pass's output is, from its [`curved_share_off_creases`]: 1 for planes only, 0 once
 /// a curved patch holds [`PLANAR_SHARE_CURVED`] of the area.
 pub fn planarity(curved_share: f64) -> f64 {
     1.0 - smoothstep((curved_share - PLANAR_SHARE_FLAT) / (PLANAR_SHARE_CURVED - PLANAR_SHARE_FLAT))
