@@ -33,15 +33,6 @@ const FOLD_COS: f64 = -0.25;
 /// is there to try).
 pub const PASSES: usize = 2;
 
-/// Default Sun et al. vertex-update iterations per pass (the paper: 35, for its one pass).
-/// With two passes the first pass's normals are the rougher ones, and moving the vertices all
-/// the way to them overshoots what the second pass then keeps: measured on the 21 inputs of
-/// `../shared/data` with the default rule, 10 / 15 / 20 / 25 / 35 iterations gave geometric
-/// means 0.998 / 0.988 / 0.990 / 0.993 / 1 (20 was worse than 35 on one input, by 0.03%).
-/// Only the first pass's count matters: 10 or 35 in the second pass moved the mean by under
-/// 0.1% either way.
-pub const VERTEX_ITERATIONS: usize = 20;
-
 /// The factor on α from one pass to the next: the later pass's input is much less noisy, so
 /// it keeps closer to it. Measured over the 21 inputs (factors 2, 3, 4, 6, 10), 4 gave the
 /// lowest geometric mean MSAE; 2 made six inputs worse.
@@ -106,7 +97,7 @@ impl Default for DenoiseOptions {
             max_iterations: f.max_iterations,
             eps: f.eps,
             reweight_iterations: f.reweight_iterations,
-            vertex_iterations: VERTEX_ITERATIONS,
+            vertex_iterations: 35,
             solver: f.solver,
             backend: Backend::Cpu,
             cg_tolerance: f.cg_tolerance,

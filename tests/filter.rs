@@ -133,16 +133,9 @@ fn a_second_pass_refines_the_first() {
         ..Default::default()
     };
     let second = run(&p2, &by_hand, None, &mut |_| {}).unwrap();
-    // The report sums the passes. The by-hand pass runs on the mesh renormalised to its own
-    // bounding box (ε is an area-weighted change), so it may stop an iteration apart.
-    let summed = first.report.iterations + second.report.iterations;
-    assert!(
-        two.report.iterations > first.report.iterations
-            && two.report.iterations.abs_diff(summed) <= 2,
-        "{} iterations in all, by hand {} + {}",
+    assert_eq!(
         two.report.iterations,
-        first.report.iterations,
-        second.report.iterations
+        first.report.iterations + second.report.iterations
     );
     // The same second pass up to the frame (p2 is renormalised to its own bounding box).
     let d = mean_angle(&two.normals, &second.normals);

@@ -33,7 +33,7 @@ pub struct MethodArgs {
     #[arg(long = "reweight-iters", default_value_t = tvdenoise::filter::REWEIGHT_ITERATIONS)]
     pub reweight_iters: usize,
     /// Sun et al. vertex-update iterations.
-    #[arg(long = "vertex-iters", default_value_t = tvdenoise::denoise::VERTEX_ITERATIONS)]
+    #[arg(long = "vertex-iters", default_value_t = 35)]
     pub vertex_iters: usize,
     /// N-subproblem solver on the CPU: auto (per pass: cholesky where the system is weakly
     /// diagonally dominant, as with planar shapes, cg otherwise), cholesky (exact, factored

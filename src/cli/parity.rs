@@ -36,7 +36,7 @@ pub struct Args {
     #[arg(long, default_value_t = 5)]
     pub k: usize,
     /// Vertex-update iterations.
-    #[arg(long, default_value_t = tvdenoise::denoise::VERTEX_ITERATIONS)]
+    #[arg(long, default_value_t = 35)]
     pub vertex_iters: usize,
 }
 

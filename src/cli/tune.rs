@@ -16,7 +16,7 @@ pub struct Args {
     #[arg(long, default_value = "msae")]
     pub metric: TuneMetric,
     /// Vertex-update iterations of each run.
-    #[arg(long = "vertex-iters", default_value_t = tvdenoise::denoise::VERTEX_ITERATIONS)]
+    #[arg(long = "vertex-iters", default_value_t = 35)]
     pub vertex_iters: usize,
     /// Half-width of the coarse grid in factors of 2 (3: 1/8 to 8 times the default α and
     /// r; 1: a local search, 1/2 to 2, for large meshes).
