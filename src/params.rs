@@ -217,14 +217,10 @@ pub const CAD_ALPHA_IMPULSIVE: f64 = 4.32;
 pub const SPREAD_REF: f64 = 0.11;
 pub const SPREAD_EXPONENT: f64 = 0.6;
 /// The CAD branch's r: `CAD_R_SCALE / ν²` clamped to [`CAD_R_MIN`], [`CAD_R_MAX`]. With two
-/// passes the oracle's r on the part was 0.85–1.43 (median 1.2; 0.6, the one-pass floor, cost
-/// it up to 12%), on fandisk 2.8–3.4 at σ = 0.1 and 0.25–1.2 above. The floor is the part's
-/// median: on the 13 CAD inputs the rule was fitted and held out on, floors 1.0 / 1.1 / 1.2 /
-/// 1.3 / 1.4 gave geometric-mean MSAE 1 / 0.994 / 0.995 / 0.997 / 0.998 (a broad basin; single
-/// inputs move by up to ±2% between neighbouring floors, fandisk σ = 0.3 2.257 / 2.258 / 2.218 /
-/// 2.254 / 2.281°).
+/// passes the oracle's r on the part was 0.85–1.43 (0.6, the one-pass floor, cost it up to
+/// 12%), on fandisk 2.8–3.4 at σ = 0.1 and 0.25–1.2 above.
 pub const CAD_R_SCALE: f64 = 0.12;
-pub const CAD_R_MIN: f64 = 1.2;
+pub const CAD_R_MIN: f64 = 1.0;
 pub const CAD_R_MAX: f64 = 2.0;
 /// The CAD branch's r for impulsive noise (whose few large jumps make ν small, so the clamp
 /// above would always give 1.0). At r = 1 fandisk's run stops by the ε test at iteration

@@ -66,9 +66,7 @@ fn noisy_cad_shapes_are_flat_and_smooth_ones_are_not() {
                 e.erosion.is_none(),
                 "{name}: erosion computed for a flat shape"
             );
-            // σ = 0.3: the Gaussian r sits at its floor, the impulsive one at its constant.
-            let range = params::CAD_R_IMPULSIVE..=params::CAD_R_MIN;
-            assert!(range.contains(&e.r), "{name} {mode:?}: r {}", e.r);
+            assert!((0.6..=1.0).contains(&e.r), "{name} {mode:?}: r {}", e.r);
         }
     }
     let e = estimate(&noisy(&generate::sphere(24), 0.2, NoiseMode::Normal, 3));
