@@ -162,15 +162,15 @@ pub fn cad_part_with_faces(target_faces: usize) -> Mesh {
 /// smooth regions are resampled, not exactly the old surface).
 pub fn jitter(mesh: &Mesh, amount: f64, seed: u64) -> Mesh {
     use crate::noise::face_cross;
+    use crate::operators::{dot, norm, sub};
     let unit = |v: [f64; 3]| {
-        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let l = norm(v);
         if l > 0.0 {
             [v[0] / l, v[1] / l, v[2] / l]
         } else {
             [0.0; 3]
         }
     };
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let normal_of = |p: &[[f64; 3]], f: &[u32; 3]| {
         unit(face_cross(
             p[f[0] as usize],
@@ -185,9 +185,7 @@ pub fn jitter(mesh: &Mesh, amount: f64, seed: u64) -> Mesh {
     for (i, f) in mesh.faces.iter().enumerate() {
         for k in 0..3 {
             incident[f[k] as usize].push(i);
-            let (a, b) = (p0[f[k] as usize], p0[f[(k + 1) % 3] as usize]);
-            edge_sum +=
-                ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+            edge_sum += norm(sub(p0[f[k] as usize], p0[f[(k + 1) % 3] as usize]));
         }
     }
     let step = amount * edge_sum / (3 * mesh.faces.len()).max(1) as f64;
@@ -229,9 +227,10 @@ pub fn jitter(mesh: &Mesh, amount: f64, seed: u64) -> Mesh {
     let quality = |p: &[[f64; 3]], f: &[u32; 3]| {
         let [a, b, c] = f.map(|i| p[i as usize]);
         let cr = face_cross(a, b, c);
-        let area2 = dot(cr, cr).sqrt();
+        let area2 = norm(cr);
         let l2 = |x: [f64; 3], y: [f64; 3]| {
-            (x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)
+            let d = sub(x, y);
+            dot(d, d)
         };
         let sum = l2(a, b) + l2(b, c) + l2(c, a);
         if sum > 0.0 {

@@ -566,15 +566,10 @@ pub const CREASE_BAND_DEG: f64 = 20.0;
 pub fn curved_share_off_creases(topo: &Topology, geometry: &Geometry) -> f64 {
     let limit = 2.0 * (CREASE_BAND_DEG.to_radians() / 2.0).sin();
     let mut crease = vec![false; topo.n_faces];
-    for e in &topo.jump_edges {
+    let jumps = crate::operators::jump(topo, &geometry.normals);
+    for (e, j) in topo.jump_edges.iter().zip(&jumps) {
         let (a, b) = (e.faces[0] as usize, e.faces[1] as usize);
-        let (x, y) = (geometry.normals[a], geometry.normals[b]);
-        let j = [
-            x[0] - e.sign * y[0],
-            x[1] - e.sign * y[1],
-            x[2] - e.sign * y[2],
-        ];
-        if norm(j) > limit {
+        if norm(*j) > limit {
             crease[a] = true;
             crease[b] = true;
         }
