@@ -84,7 +84,8 @@ pub struct DenoiseOptions {
     pub repair_folds: bool,
     /// Passes of the whole method (not in the paper, which makes one): pass k ≥ 2 takes the
     /// previous output as its input, with α multiplied by [`REFINE_ALPHA_FACTOR`] per pass.
-    /// 1 is the paper's method.
+    /// 1 is the paper's method. After a planar restart the restarted pipeline runs
+    /// [`crate::params::PLANAR_EXTRA_PASSES`] more.
     pub passes: usize,
 }
 
@@ -333,6 +334,9 @@ pub struct DenoiseReport {
     /// Passes run ([`DenoiseOptions::passes`], plus the first again after a planar restart);
     /// the counts and times below are their sums.
     pub passes: usize,
+    /// Passes that made the output: [`DenoiseOptions::passes`], plus
+    /// [`crate::params::PLANAR_EXTRA_PASSES`] after a planar restart.
+    pub output_passes: usize,
     /// The stopping threshold ε of the passes that made the output (the caller's, or
     /// [`crate::params::planar_eps`] of it after a planar restart).
     pub eps: f64,
@@ -505,6 +509,9 @@ pub fn run(
             report.planar_restart = true;
             opts_out.eps = crate::params::planar_eps(opts.eps, q);
             report.eps = opts_out.eps;
+            if q >= 0.5 {
+                opts_out.passes = opts.passes + crate::params::PLANAR_EXTRA_PASSES;
+            }
             // The discarded first run's convergence says nothing about the output.
             report.converged = true;
             (normals, positions) =
@@ -512,7 +519,8 @@ pub fn run(
         }
     }
     // Refinement passes (not in the paper): the previous output is the new input, α grows.
-    for pass in 1..opts.passes {
+    report.output_passes = opts_out.passes;
+    for pass in 1..opts_out.passes {
         // The previous pass's normals are not needed any more: free them before this pass.
         drop(std::mem::take(&mut normals));
         let refined = problem.refined(positions);

@@ -613,6 +613,17 @@ pub const R_PLANAR: f64 = 24.0;
 /// change of α or r then moves the MSAE by under 3.2% on 6 of them (up to 13.7% at 1).
 pub const PLANAR_EPS_FACTOR: f64 = 0.01;
 
+/// Refinement passes added after a planar restart (planarity ≥ 0.5): the restarted pipeline
+/// runs [`crate::denoise::DenoiseOptions::passes`] + this many passes, pass k at α · 4^(k−1).
+/// For the same reason as [`PLANAR_EPS_FACTOR`] (the model's minimiser is the answer on a
+/// shape of planes), a third pass only helps there: measured on the 20 shapes of planes of
+/// README "Parameters", geometric mean MSAE 0.350° with two passes, 0.310° with three (cube48
+/// isotropic σ = 0.2 0.220° → 0.158°, cube28 isotropic σ = 0.3 0.773° → 0.603°; the largest
+/// rise +1.2%, cube12), 0.305° with four. Not for other shapes: three passes for every input
+/// lowered 41 of the 48 others by up to 2.6% but raised the generated part (the 35k-face
+/// part, impulsive noise, +1.4%; the 1M-face part 0.272° → 0.284°).
+pub const PLANAR_EXTRA_PASSES: usize = 1;
+
 /// How planar a first pass's output is, from its [`curved_share_off_creases`]: 1 for planes only, 0 once
 /// a curved patch holds [`PLANAR_SHARE_CURVED`] of the area.
 pub fn planarity(curved_share: f64) -> f64 {

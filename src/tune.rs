@@ -45,6 +45,8 @@ pub struct Sample {
     /// The stopping threshold ε the output's passes ran with (see
     /// [`crate::denoise::DenoiseReport::eps`]).
     pub eps: f64,
+    /// The passes that made the output ([`crate::denoise::DenoiseReport::output_passes`]).
+    pub passes: usize,
     /// Mean face-normal angle (degrees).
     pub msae_deg: f64,
     /// E_v2 (only computed when the metric is ev2; NaN otherwise).
@@ -98,7 +100,12 @@ fn evaluate_options(
     metric: TuneMetric,
 ) -> Result<Sample> {
     let done = run(problem, opts, None, &mut |_| {})?;
-    let (alpha, r, eps) = (done.report.alpha, done.report.r, done.report.eps);
+    let (alpha, r, eps, passes) = (
+        done.report.alpha,
+        done.report.r,
+        done.report.eps,
+        done.report.output_passes,
+    );
     let out = done.into_mesh(noisy);
     let angles = metrics::face_normal_angles(&out, clean)?;
     let msae_deg = angles.iter().sum::<f64>() / angles.len().max(1) as f64;
@@ -110,6 +117,7 @@ fn evaluate_options(
         alpha,
         r,
         eps,
+        passes,
         msae_deg,
         ev2,
     })
@@ -145,9 +153,11 @@ pub fn tune(
         ..base.clone()
     };
     let default = evaluate_options(&problem, noisy, clean, &open, metric)?;
-    // The search runs the passes the default ended with: after a planar restart, at its ε.
+    // The search runs the passes the default ended with: after a planar restart, at its ε
+    // and with its extra pass.
     let base = &DenoiseOptions {
         eps: default.eps,
+        passes: default.passes,
         ..base.clone()
     };
     let mut samples = vec![default];

@@ -208,7 +208,11 @@ fn parity_planar_restart() {
             "planar restart {what}: curved share {:?}, alpha {:.2}, r {:.2}, {} passes",
             r.curved_share, r.alpha, r.r, r.passes
         );
-        assert!(r.planar_restart && r.passes == 3, "{what}: {r:?}");
+        let planar_passes = tvdenoise::denoise::PASSES + tvdenoise::params::PLANAR_EXTRA_PASSES;
+        assert!(
+            r.planar_restart && r.output_passes == planar_passes && r.passes == 1 + planar_passes,
+            "{what}: {r:?}"
+        );
     }
     assert!((cpu.report.alpha / gpu.report.alpha - 1.0).abs() < 1e-12);
     assert!((cpu.report.r / gpu.report.r - 1.0).abs() < 1e-12);

@@ -347,7 +347,10 @@ fn a_cube_gets_the_planar_parameters_and_the_part_does_not() {
     let problem = Problem::new(&input, "cube").expect("problem");
     let planar = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
     assert!(planar.report.planar_restart);
-    assert_eq!(planar.report.passes, 3);
+    // The discarded first pass, then the restarted pipeline with its extra pass.
+    let planar_passes = tvdenoise::denoise::PASSES + params::PLANAR_EXTRA_PASSES;
+    assert_eq!(planar.report.output_passes, planar_passes);
+    assert_eq!(planar.report.passes, 1 + planar_passes);
     assert!(planar
         .report
         .curved_share
@@ -377,8 +380,49 @@ fn a_cube_gets_the_planar_parameters_and_the_part_does_not() {
     let problem = Problem::new(&input, "part").expect("problem");
     let out = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
     assert!(!out.report.planar_restart, "{:?}", out.report.curved_share);
-    assert_eq!(out.report.passes, 2);
+    assert_eq!(out.report.passes, tvdenoise::denoise::PASSES);
+    assert_eq!(out.report.output_passes, tvdenoise::denoise::PASSES);
     assert_eq!(out.report.eps, eps);
+}
+
+/// The planar restart's extra refinement pass ([`params::PLANAR_EXTRA_PASSES`]) lowers the
+/// error of a shape of planes against the same restart with the default passes only (on a
+/// cube under isotropic noise, where the third pass gains most: measured 0.77° → 0.60° on a
+/// 4.7k-face cube, README "Parameters").
+#[test]
+fn the_planar_restart_runs_an_extra_pass_that_helps() {
+    use tvdenoise::denoise::{run, DenoiseOptions, PASSES};
+    let clean = generate::cube(28);
+    let input = noisy(&clean, 0.3, NoiseMode::Isotropic, 21);
+    let problem = Problem::new(&input, "cube").expect("problem");
+    let planar = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    assert!(
+        planar.report.planar_restart,
+        "{:?}",
+        planar.report.curved_share
+    );
+    assert_eq!(
+        planar.report.output_passes,
+        PASSES + params::PLANAR_EXTRA_PASSES
+    );
+    // The same restarted pipeline (α, r and ε as the restart chose them) without the extra pass.
+    let plain = DenoiseOptions {
+        alpha: Some(planar.report.alpha),
+        r: Some(planar.report.r),
+        eps: planar.report.eps,
+        passes: PASSES,
+        ..Default::default()
+    };
+    let two = run(&problem, &plain, None, &mut |_| {}).expect("run");
+    assert_eq!(two.report.output_passes, PASSES);
+    let err = |d: tvdenoise::denoise::Denoised| {
+        let m = d.into_mesh(&input);
+        let a = tvdenoise::metrics::face_normal_angles(&m, &clean).expect("angles");
+        a.iter().sum::<f64>() / a.len() as f64
+    };
+    let (e_extra, e_two) = (err(planar), err(two));
+    eprintln!("cube28 iso 0.3: {PASSES} passes {e_two:.3}°, with the extra pass {e_extra:.3}°");
+    assert!(e_extra < 0.95 * e_two, "{e_extra:.3}° vs {e_two:.3}°");
 }
 
 #[test]

@@ -36,6 +36,13 @@ fn the_oracle_is_never_worse_than_the_default_and_searches_a_grid() {
             "{s:?}"
         );
     }
+    // Every sample runs the pipeline the default ran (its ε and passes).
+    for s in &res.samples {
+        assert!(
+            s.eps == res.default.eps && s.passes == res.default.passes,
+            "{s:?}"
+        );
+    }
     // A 3 × 3 coarse grid, then the √2 and ⁴√2 refinements: at least 4 rounds, no repeats.
     assert!(lines.len() >= 3, "{lines:?}");
     assert!(res.samples.len() >= 1 + 8 + 8, "{}", res.samples.len());
@@ -66,4 +73,41 @@ fn a_bad_radius_is_refused() {
     )
     .unwrap_err();
     assert!(err.to_string().contains("radius"), "{err}");
+}
+
+/// On a shape of planes the default ends with a planar restart (its own ε and an extra
+/// pass); the search runs that same pipeline at every sample.
+#[test]
+fn the_oracle_of_a_shape_of_planes_runs_the_restarted_pipeline() {
+    let clean = generate::cube(20);
+    let noisy = add_noise(
+        &clean,
+        &NoiseOptions {
+            sigma: 0.2,
+            mode: NoiseMode::Normal,
+            fraction: 1.0,
+            seed: 42,
+        },
+    )
+    .unwrap();
+    let res = tune(
+        &noisy,
+        &clean,
+        &DenoiseOptions::default(),
+        TuneMetric::Msae,
+        1,
+        &mut |_| {},
+    )
+    .unwrap();
+    let d = DenoiseOptions::default();
+    let planar_passes = tvdenoise::denoise::PASSES + tvdenoise::params::PLANAR_EXTRA_PASSES;
+    assert_eq!(res.default.passes, planar_passes, "{:?}", res.default);
+    assert!(res.default.eps < d.eps, "{:?}", res.default);
+    for s in &res.samples {
+        assert!(
+            s.eps == res.default.eps && s.passes == planar_passes,
+            "{s:?}"
+        );
+    }
+    assert!(res.best.msae_deg <= res.default.msae_deg);
 }

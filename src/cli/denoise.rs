@@ -52,7 +52,7 @@ pub struct MethodArgs {
     #[arg(long = "no-fold-repair")]
     pub no_fold_repair: bool,
     /// Passes of the whole method: pass k >= 2 denoises the previous output with alpha
-    /// times 4^(k-1). Not in the paper; 1 is the paper's single pass. See README "Parameters".
+    /// times 4^(k-1); a shape of planes (planar restart) gets one more. Not in the paper; 1 is the paper's single pass. See README "Parameters".
     #[arg(long, default_value_t = tvdenoise::denoise::PASSES)]
     pub passes: usize,
 }
@@ -247,8 +247,8 @@ fn print_summary(s: &Summary) {
             100.0 * c,
             if r.planar_restart {
                 format!(
-                    ": a shape of planes, so the first pass was run again with the alpha and r above and eps = {:.1e}",
-                    r.eps
+                    ": a shape of planes, so the first pass was run again with the alpha and r above, eps = {:.1e} and {} passes",
+                    r.eps, r.output_passes
                 )
             } else {
                 String::new()
