@@ -5,19 +5,22 @@ use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
 use tvdenoise::tune::{tune, TuneMetric};
 use tvdenoise::DenoiseOptions;
 
+/// A generated cube of `n` cells per side and its copy under Gaussian noise along the normals.
+fn noisy_cube(n: usize, sigma: f64, seed: u64) -> (tvdenoise::Mesh, tvdenoise::Mesh) {
+    let clean = generate::cube(n);
+    let noise = NoiseOptions {
+        sigma,
+        mode: NoiseMode::Normal,
+        fraction: 1.0,
+        seed,
+    };
+    let noisy = add_noise(&clean, &noise).unwrap();
+    (clean, noisy)
+}
+
 #[test]
 fn the_oracle_is_never_worse_than_the_default_and_searches_a_grid() {
-    let clean = generate::cube(10);
-    let noisy = add_noise(
-        &clean,
-        &NoiseOptions {
-            sigma: 0.3,
-            mode: NoiseMode::Normal,
-            fraction: 1.0,
-            seed: 7,
-        },
-    )
-    .unwrap();
+    let (clean, noisy) = noisy_cube(10, 0.3, 7);
     let base = DenoiseOptions::default();
     let mut lines = Vec::new();
     let res = tune(&noisy, &clean, &base, TuneMetric::Msae, 1, &mut |l| {
@@ -79,17 +82,7 @@ fn a_bad_radius_is_refused() {
 /// pass); the search runs that same pipeline at every sample.
 #[test]
 fn the_oracle_of_a_shape_of_planes_runs_the_restarted_pipeline() {
-    let clean = generate::cube(20);
-    let noisy = add_noise(
-        &clean,
-        &NoiseOptions {
-            sigma: 0.2,
-            mode: NoiseMode::Normal,
-            fraction: 1.0,
-            seed: 42,
-        },
-    )
-    .unwrap();
+    let (clean, noisy) = noisy_cube(20, 0.2, 42);
     let res = tune(
         &noisy,
         &clean,
