@@ -84,8 +84,9 @@ pub struct DenoiseOptions {
     pub repair_folds: bool,
     /// Passes of the whole method (not in the paper, which makes one): pass k ≥ 2 takes the
     /// previous output as its input, with α multiplied by [`REFINE_ALPHA_FACTOR`] per pass.
-    /// 1 is the paper's method. After a planar restart the restarted pipeline runs
-    /// [`crate::params::PLANAR_EXTRA_PASSES`] more.
+    /// 1 is the paper's method. With α and r both estimated, a shape of planes (planar
+    /// restart) or noise with a strong tangential part gets one more
+    /// ([`crate::params::PLANAR_EXTRA_PASSES`], [`crate::params::TANGENTIAL_EXTRA_PASSES`]).
     pub passes: usize,
 }
 
@@ -335,8 +336,12 @@ pub struct DenoiseReport {
     /// the counts and times below are their sums.
     pub passes: usize,
     /// Passes that made the output: [`DenoiseOptions::passes`], plus
-    /// [`crate::params::PLANAR_EXTRA_PASSES`] after a planar restart.
+    /// [`crate::params::PLANAR_EXTRA_PASSES`] after a planar restart or
+    /// [`crate::params::TANGENTIAL_EXTRA_PASSES`] for tangential noise.
     pub output_passes: usize,
+    /// Whether the default ran the extra passes for noise with a strong tangential part
+    /// ([`crate::params::Estimate::tangential_noise`]; α and r both estimated, no planar restart).
+    pub tangential_noise: bool,
     /// The stopping threshold ε of the passes that made the output (the caller's, or
     /// [`crate::params::planar_eps`] of it after a planar restart).
     pub eps: f64,
@@ -516,6 +521,10 @@ pub fn run(
             report.converged = true;
             (normals, positions) =
                 run_pass(problem, alpha, r, &opts_out, device, progress, &mut report)?;
+        } else if problem.estimate.tangential_noise() {
+            // Noise with a strong tangential part: one more refinement pass.
+            opts_out.passes = opts.passes + crate::params::TANGENTIAL_EXTRA_PASSES;
+            report.tangential_noise = true;
         }
     }
     // Refinement passes (not in the paper): the previous output is the new input, α grows.

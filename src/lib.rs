@@ -11,7 +11,8 @@
 //! By default both stages run twice, the second time on the first output at 4 α
 //! ([`denoise::PASSES`]), and a shape of planes only is recognised on the first output and
 //! run again with planar parameters and one more pass ([`params::curved_share_off_creases`],
-//! [`params::PLANAR_EXTRA_PASSES`]); neither is in the paper, and
+//! [`params::PLANAR_EXTRA_PASSES`]), as is noise with a strong tangential part
+//! ([`params::TANGENTIAL_EXTRA_PASSES`]); none of this is in the paper, and
 //! `passes: 1` with α and r given is its method.
 //!
 //! The CPU path (f64) is the reference; [`gpu`] runs the same iteration in WGSL compute

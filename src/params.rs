@@ -112,6 +112,22 @@ pub struct Estimate {
 }
 
 impl Estimate {
+    /// `mean_jump / median height noise`: how much more the noise tilts the normals than it
+    /// moves the vertices off the surface (see [`TANGENTIAL_NOISE_RATIO`]); 0 without noise.
+    pub fn tangential_ratio(&self) -> f64 {
+        if self.height_noise.0 > 0.0 {
+            self.mean_jump / self.height_noise.0
+        } else {
+            0.0
+        }
+    }
+
+    /// Gaussian noise with a strong tangential part (isotropic noise of σ ≥ 0.2 mean edge
+    /// lengths): the default runs [`TANGENTIAL_EXTRA_PASSES`] more refinement passes.
+    pub fn tangential_noise(&self) -> bool {
+        !self.impulsive && self.tangential_ratio() >= TANGENTIAL_NOISE_RATIO
+    }
+
     /// What the rule took the surface for, in words (the class with the larger weight).
     pub fn surface(&self) -> &'static str {
         if self.flatness >= 0.5 {
@@ -612,6 +628,27 @@ pub const R_PLANAR: f64 = 24.0;
 /// 0.261 / 0.160 / 0.140°, the irregular cube σ = 0.2 0.285 / 0.217 / 0.166°, and a ±5%
 /// change of α or r then moves the MSAE by under 3.2% on 6 of them (up to 13.7% at 1).
 pub const PLANAR_EPS_FACTOR: f64 = 0.01;
+
+/// [`Estimate::tangential_ratio`] from which Gaussian noise counts as largely tangential.
+/// Noise along the normals moves the vertices off the surface as much as it tilts the
+/// normals; isotropic noise adds a tangential part that tilts them more for the same height
+/// noise. Measured on the 49 inputs of the default-vs-oracle tables: noise along the normals
+/// 2.36–3.08 (higher at lower σ, where the features' own jumps count for more), isotropic
+/// σ = 0.1 3.06–3.27, isotropic σ ≥ 0.2 3.32–4.14, impulsive noise 4.2–19 (told apart by
+/// [`Estimate::impulsive`]).
+pub const TANGENTIAL_NOISE_RATIO: f64 = 3.3;
+
+/// Refinement passes added for [`Estimate::tangential_noise`]: the vertex update moves the
+/// vertices along the normals only, so a tangential displacement that leaves triangles
+/// skewed is still there after two passes, and a third (at 16 α) removes more of it.
+/// Measured with three passes for every input: on the 13 inputs of the tables that are
+/// isotropic σ ≥ 0.2 and not planes, all lower (0.06–2.6%: fandisk isotropic σ = 0.3 3.348° →
+/// 3.261°, bunny 7.689° → 7.614°, igea 5.180° → 5.106°, the 38k-face sphere 0.876° → 0.853°),
+/// on the 10 held-out inputs above the ratio all lower too (0.5–3.6%); on the others (noise
+/// along the normals, isotropic σ = 0.1, impulsive) from −0.75% to +1.4% (the generated
+/// part, impulsive; isotropic σ = 0.1: +0.7%), and on the 1M-face part (σ = 0.2 along the
+/// normals) +4.4%.
+pub const TANGENTIAL_EXTRA_PASSES: usize = 1;
 
 /// Refinement passes added after a planar restart (planarity ≥ 0.5): the restarted pipeline
 /// runs [`crate::denoise::DenoiseOptions::passes`] + this many passes, pass k at α · 4^(k−1).

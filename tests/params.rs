@@ -439,3 +439,76 @@ fn the_planar_eps_blends_with_the_planarity() {
     assert_eq!(params::planar_eps(eps, -1.0), eps);
     assert_eq!(params::planar_eps(eps, 2.0), params::planar_eps(eps, 1.0));
 }
+
+/// [`params::Estimate::tangential_ratio`] reads the tangential part of the noise: noise along
+/// the normals stays below [`params::TANGENTIAL_NOISE_RATIO`], isotropic noise of σ ≥ 0.2
+/// mean edge lengths goes above it, and impulsive noise is never taken for it.
+#[test]
+fn the_tangential_ratio_tells_isotropic_noise_from_noise_along_the_normals() {
+    let t = params::TANGENTIAL_NOISE_RATIO;
+    for (name, clean) in [
+        ("part", generate::cad_part(16)),
+        ("sphere", generate::sphere(40)),
+    ] {
+        for (sigma, mode) in [
+            (0.2, NoiseMode::Normal),
+            (0.3, NoiseMode::Normal),
+            (0.2, NoiseMode::Isotropic),
+            (0.3, NoiseMode::Isotropic),
+            (0.5, NoiseMode::Impulsive),
+        ] {
+            let e = estimate(&noisy(&clean, sigma, mode, 5));
+            let ratio = e.tangential_ratio();
+            eprintln!(
+                "{name} {mode:?} σ {sigma}: ratio {ratio:.3}, impulsive {}",
+                e.impulsive
+            );
+            match mode {
+                NoiseMode::Normal => assert!(ratio < t && !e.tangential_noise(), "{ratio}"),
+                NoiseMode::Isotropic => assert!(ratio > t && e.tangential_noise(), "{ratio}"),
+                NoiseMode::Impulsive => assert!(e.impulsive && !e.tangential_noise()),
+            }
+        }
+    }
+    // A clean mesh has no noise to read.
+    assert!(!estimate(&generate::cad_part(16)).tangential_noise());
+}
+
+/// The extra refinement pass for largely tangential noise
+/// ([`params::TANGENTIAL_EXTRA_PASSES`]): the default runs it on a part under isotropic noise
+/// and it lowers the error against the same α and r with the default passes only (measured
+/// 2.822° → 2.804°); noise
+/// along the normals does not get it.
+#[test]
+fn isotropic_noise_gets_an_extra_pass_that_helps() {
+    use tvdenoise::denoise::{run, DenoiseOptions, PASSES};
+    let clean = generate::cad_part(20);
+    let input = noisy(&clean, 0.3, NoiseMode::Isotropic, 21);
+    let problem = Problem::new(&input, "part").expect("problem");
+    let out = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    assert!(out.report.tangential_noise && !out.report.planar_restart);
+    assert_eq!(
+        out.report.output_passes,
+        PASSES + params::TANGENTIAL_EXTRA_PASSES
+    );
+    let plain = DenoiseOptions {
+        alpha: Some(out.report.alpha),
+        r: Some(out.report.r),
+        ..Default::default()
+    };
+    let two = run(&problem, &plain, None, &mut |_| {}).expect("run");
+    assert!(!two.report.tangential_noise && two.report.output_passes == PASSES);
+    let err = |d: tvdenoise::denoise::Denoised| {
+        let m = d.into_mesh(&input);
+        let a = tvdenoise::metrics::face_normal_angles(&m, &clean).expect("angles");
+        a.iter().sum::<f64>() / a.len() as f64
+    };
+    let (e_extra, e_two) = (err(out), err(two));
+    eprintln!("part iso 0.3: {PASSES} passes {e_two:.4}°, with the extra pass {e_extra:.4}°");
+    assert!(e_extra < 0.998 * e_two, "{e_extra:.4}° vs {e_two:.4}°");
+
+    let input = noisy(&clean, 0.3, NoiseMode::Normal, 21);
+    let problem = Problem::new(&input, "part").expect("problem");
+    let out = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    assert!(!out.report.tangential_noise && out.report.output_passes == PASSES);
+}

@@ -52,7 +52,7 @@ pub struct MethodArgs {
     #[arg(long = "no-fold-repair")]
     pub no_fold_repair: bool,
     /// Passes of the whole method: pass k >= 2 denoises the previous output with alpha
-    /// times 4^(k-1); a shape of planes (planar restart) gets one more. Not in the paper; 1 is the paper's single pass. See README "Parameters".
+    /// times 4^(k-1); a shape of planes (planar restart) or largely tangential noise gets one more. Not in the paper; 1 is the paper's single pass. See README "Parameters".
     #[arg(long, default_value_t = tvdenoise::denoise::PASSES)]
     pub passes: usize,
 }
@@ -253,6 +253,14 @@ fn print_summary(s: &Summary) {
             } else {
                 String::new()
             }
+        );
+    }
+    if let (true, Some(e)) = (r.tangential_noise, &r.estimate) {
+        println!(
+            "noise: largely tangential (mean jump / height noise {:.2} >= {}), so {} passes",
+            e.tangential_ratio(),
+            tvdenoise::params::TANGENTIAL_NOISE_RATIO,
+            r.output_passes
         );
     }
     println!("backend: {}, solver: {}", r.backend, r.solver);

@@ -147,7 +147,7 @@ const METRIC_NOTES: [&str; 4] = [
     "MSAE (deg): eq. 18 as printed, the MEAN angle between denoised and clean face normals, in degrees (the figure the peers' table quotes).",
     "MSAE^2 (rad^2): the mean SQUARED face-normal angle, in rad^2 (what the name 'mean square' suggests).",
     "E_v2 (eq. 19, area-weighted RMS vertex-to-surface distance) and E_v_inf (eq. 20, max distance) are for the clean mesh scaled to bounding-box diagonal 1; distances are exact point-to-triangle.",
-    "The denoiser runs with DEFAULT parameters (alpha and r estimated from the input, two passes, the second at 4 alpha (three, the third at 16 alpha, for a shape of planes), K = 70 and eps = 1e-5 per pass, 35 vertex iterations, the CPU solver chosen per pass). 'iters' is the ALM iterations of all passes; '(cap)' marks a run where a pass stopped at K.",
+    "The denoiser runs with DEFAULT parameters (alpha and r estimated from the input, two passes, the second at 4 alpha (three, the third at 16 alpha, for a shape of planes or largely tangential noise), K = 70 and eps = 1e-5 per pass, 35 vertex iterations, the CPU solver chosen per pass). 'iters' is the ALM iterations of all passes; '(cap)' marks a run where a pass stopped at K.",
 ];
 
 const PAPER_NOTES: [&str; 4] = [
