@@ -656,9 +656,9 @@ pub const TANGENTIAL_EXTRA_PASSES: usize = 1;
 /// shape of planes), a third pass only helps there: measured on the 20 shapes of planes of
 /// README "Parameters", geometric mean MSAE 0.350° with two passes, 0.310° with three (cube48
 /// isotropic σ = 0.2 0.220° → 0.158°, cube28 isotropic σ = 0.3 0.773° → 0.603°; the largest
-/// rise +1.2%, cube12), 0.305° with four. Not for other shapes: three passes for every input
-/// lowered 41 of the 48 others by up to 2.6% but raised the generated part (the 35k-face
-/// part, impulsive noise, +1.4%; the 1M-face part 0.272° → 0.284°).
+/// rise +1.2%, cube12), 0.305° with four. Other shapes get a third pass only for tangential
+/// noise ([`TANGENTIAL_EXTRA_PASSES`]): for every input it raised the generated part (the
+/// 35k-face part, impulsive noise, +1.4%; the 1M-face part 0.272° → 0.284°).
 pub const PLANAR_EXTRA_PASSES: usize = 1;
 
 /// How planar a first pass's output is, from its [`curved_share_off_creases`]: 1 for planes only, 0 once

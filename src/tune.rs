@@ -153,8 +153,8 @@ pub fn tune(
         ..base.clone()
     };
     let default = evaluate_options(&problem, noisy, clean, &open, metric)?;
-    // The search runs the passes the default ended with: after a planar restart, at its ε
-    // and with its extra pass.
+    // The search runs the passes the default ended with: its ε (lower after a planar
+    // restart) and its number of passes (one more for planes or tangential noise).
     let base = &DenoiseOptions {
         eps: default.eps,
         passes: default.passes,

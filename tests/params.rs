@@ -20,6 +20,13 @@ fn noisy(mesh: &Mesh, sigma: f64, mode: NoiseMode, seed: u64) -> Mesh {
     .expect("noise")
 }
 
+/// Mean face-normal angle (degrees) of a run's output against the clean mesh.
+fn msae_deg(d: tvdenoise::denoise::Denoised, input: &Mesh, clean: &Mesh) -> f64 {
+    let m = d.into_mesh(input);
+    let a = tvdenoise::metrics::face_normal_angles(&m, clean).expect("angles");
+    a.iter().sum::<f64>() / a.len() as f64
+}
+
 fn estimate(mesh: &Mesh) -> tvdenoise::params::Estimate {
     Problem::new(mesh, "test").expect("problem").estimate
 }
@@ -366,11 +373,7 @@ fn a_cube_gets_the_planar_parameters_and_the_part_does_not() {
     };
     let cad = run(&problem, &without, None, &mut |_| {}).expect("run");
     assert!(!cad.report.planar_restart && cad.report.curved_share.is_none());
-    let err = |d: tvdenoise::denoise::Denoised| {
-        let m = d.into_mesh(&input);
-        let a = tvdenoise::metrics::face_normal_angles(&m, &clean).expect("angles");
-        a.iter().sum::<f64>() / a.len() as f64
-    };
+    let err = |d| msae_deg(d, &input, &clean);
     let (e_planar, e_cad) = (err(planar), err(cad));
     eprintln!("cube: planar {e_planar:.3}°, CAD branch {e_cad:.3}°");
     assert!(e_planar < 0.6 * e_cad, "{e_planar:.3}° vs {e_cad:.3}°");
@@ -415,11 +418,7 @@ fn the_planar_restart_runs_an_extra_pass_that_helps() {
     };
     let two = run(&problem, &plain, None, &mut |_| {}).expect("run");
     assert_eq!(two.report.output_passes, PASSES);
-    let err = |d: tvdenoise::denoise::Denoised| {
-        let m = d.into_mesh(&input);
-        let a = tvdenoise::metrics::face_normal_angles(&m, &clean).expect("angles");
-        a.iter().sum::<f64>() / a.len() as f64
-    };
+    let err = |d| msae_deg(d, &input, &clean);
     let (e_extra, e_two) = (err(planar), err(two));
     eprintln!("cube28 iso 0.3: {PASSES} passes {e_two:.3}°, with the extra pass {e_extra:.3}°");
     assert!(e_extra < 0.95 * e_two, "{e_extra:.3}° vs {e_two:.3}°");
@@ -498,11 +497,7 @@ fn isotropic_noise_gets_an_extra_pass_that_helps() {
     };
     let two = run(&problem, &plain, None, &mut |_| {}).expect("run");
     assert!(!two.report.tangential_noise && two.report.output_passes == PASSES);
-    let err = |d: tvdenoise::denoise::Denoised| {
-        let m = d.into_mesh(&input);
-        let a = tvdenoise::metrics::face_normal_angles(&m, &clean).expect("angles");
-        a.iter().sum::<f64>() / a.len() as f64
-    };
+    let err = |d| msae_deg(d, &input, &clean);
     let (e_extra, e_two) = (err(out), err(two));
     eprintln!("part iso 0.3: {PASSES} passes {e_two:.4}°, with the extra pass {e_extra:.4}°");
     assert!(e_extra < 0.998 * e_two, "{e_extra:.4}° vs {e_two:.4}°");

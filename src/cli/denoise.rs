@@ -52,7 +52,8 @@ pub struct MethodArgs {
     #[arg(long = "no-fold-repair")]
     pub no_fold_repair: bool,
     /// Passes of the whole method: pass k >= 2 denoises the previous output with alpha
-    /// times 4^(k-1); a shape of planes (planar restart) or largely tangential noise gets one more. Not in the paper; 1 is the paper's single pass. See README "Parameters".
+    /// times 4^(k-1); a shape of planes (planar restart) or largely tangential noise gets
+    /// one more. Not in the paper; 1 is the paper's single pass. See README "Parameters".
     #[arg(long, default_value_t = tvdenoise::denoise::PASSES)]
     pub passes: usize,
 }
