@@ -244,6 +244,15 @@ impl Problem {
         // The erosion test costs 56 more averaging rounds; piecewise-flat shapes do not use it.
         let erosion = (crate::params::flatness(normal_spread) < 1.0)
             .then(|| crate::params::erosion(&topology, &geometry, &normals_in, &smooth));
+        let geometric_erosion = erosion.is_some().then(|| {
+            crate::params::geometric_erosion(
+                &topology,
+                &geometry,
+                &positions,
+                &mesh.faces,
+                &normals_in,
+            )
+        });
         let estimate = estimate(
             crate::params::InputStatistics {
                 n_edges: topology.edges.len(),
@@ -252,6 +261,7 @@ impl Problem {
                 n_jump_edges: topology.jump_edges.len(),
                 normal_spread,
                 erosion,
+                geometric_erosion,
                 height_noise: crate::params::height_noise(
                     &topology,
                     &positions,

@@ -99,9 +99,13 @@ pub struct Estimate {
     /// detail at the scale of the noise), ≥ 0.7 where it also erodes detail. `None` where
     /// not needed (piecewise-flat shapes).
     pub erosion: Option<f64>,
+    /// [`geometric_erosion`] of the input: ≈ 0.3 on a surface with no detail whatever its
+    /// triangulation and noise level. `None` where [`erosion`] is.
+    pub geometric_erosion: Option<f64>,
     /// How piecewise-flat the shape looks, 0..1 (from `normal_spread`).
     pub flatness: f64,
-    /// How plain (free of detail) the shape looks, 0..1 (from `erosion`).
+    /// How plain (free of detail) the shape looks, 0..1 (from `erosion` and
+    /// `geometric_erosion`: the larger of [`plainness`] and [`geometric_plainness`]).
     pub plainness: f64,
     /// [`height_noise`] of the input: median and root mean square.
     pub height_noise: (f64, f64),
@@ -204,8 +208,8 @@ const SPREAD_FLAT: f64 = 0.3;
 const SPREAD_SMOOTH: f64 = 0.5;
 /// [`erosion`] below this is fully plain, above [`EROSION_DETAIL`] fully detailed (measured:
 /// spheres 0.26–0.55, bunny 1.05–1.58, igea 0.70–1.26, generated part 0.98–1.21).
-const EROSION_PLAIN: f64 = 0.58;
-const EROSION_DETAIL: f64 = 0.66;
+pub const EROSION_PLAIN: f64 = 0.58;
+pub const EROSION_DETAIL: f64 = 0.66;
 
 /// Piecewise-flatness from [`normal_spread`].
 pub fn flatness(spread: f64) -> f64 {
@@ -316,6 +320,7 @@ pub struct InputStatistics {
     pub n_jump_edges: usize,
     pub normal_spread: f64,
     pub erosion: Option<f64>,
+    pub geometric_erosion: Option<f64>,
     /// [`height_noise`] of the input: median and root mean square.
     pub height_noise: (f64, f64),
 }
@@ -339,7 +344,10 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         mean_jump,
         impulsive,
         flatness: flatness(stats.normal_spread),
-        plainness: stats.erosion.map_or(0.0, plainness),
+        plainness: stats
+            .erosion
+            .map_or(0.0, plainness)
+            .max(stats.geometric_erosion.map_or(0.0, geometric_plainness)),
         height_noise: stats.height_noise,
         normal_spread: stats.normal_spread,
         mean_edge_length: if stats.n_jump_edges > 0 {
@@ -358,6 +366,7 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         tail_fraction,
         normal_spread: stats.normal_spread,
         erosion: stats.erosion,
+        geometric_erosion: stats.geometric_erosion,
         flatness: shape.flatness,
         plainness: shape.plainness,
         height_noise: stats.height_noise,
@@ -517,6 +526,149 @@ pub fn erosion(
         f64::INFINITY
     } else {
         0.5
+    }
+}
+
+/// [`geometric_erosion`] below this is fully plain, above [`GEOMETRIC_EROSION_DETAIL`] it
+/// leaves the call to [`erosion`] (measured: spheres of 4k–38k faces, regular and jittered,
+/// σ = 0.05 to 0.3 and impulsive noise, 0.28–0.34; every detailed input ≥ 0.44, the least
+/// igea under isotropic σ = 0.3, bunny ≥ 0.62, bumpy spheres ≥ 0.50).
+pub const GEOMETRIC_EROSION_PLAIN: f64 = 0.36;
+pub const GEOMETRIC_EROSION_DETAIL: f64 = 0.41;
+
+/// Plainness from [`geometric_erosion`] (1 plain, 0 undecided).
+pub fn geometric_plainness(erosion: f64) -> f64 {
+    1.0 - smoothstep(
+        (erosion - GEOMETRIC_EROSION_PLAIN) / (GEOMETRIC_EROSION_DETAIL - GEOMETRIC_EROSION_PLAIN),
+    )
+}
+
+/// The ratio of [`erosion`] with [`diffuse_normals`] in place of [`smooth_normals`], all
+/// [`EROSION_PASSES`] rounds from `n`. Graph averaging weighs a neighbour by its area
+/// whatever its distance, so on an uneven triangulation (a cube-sphere's corners, a coarse
+/// or jittered mesh) it tilts even a sphere's normals, and at low noise that tilt reads as
+/// detail (a 4k-face sphere under σ = 0.1: 1.70; 9k faces, σ = 0.05: 1.96). The
+/// finite-volume diffusion keeps a sphere's normal field (an eigenfield of the
+/// Laplace–Beltrami operator) to within 1e-5 of its tilt, so what it erodes is detail.
+pub fn geometric_erosion(
+    topo: &crate::topology::Topology,
+    geom: &crate::operators::Geometry,
+    positions: &[V3],
+    faces: &[[u32; 3]],
+    n: &[V3],
+) -> f64 {
+    let diffusion = Diffusion::new(topo, geom, positions, faces);
+    let mut done = 0;
+    let mut s = n.to_vec();
+    let mut r = [0.0; 3];
+    for (slot, &k) in r.iter_mut().zip(&EROSION_PASSES) {
+        s = diffusion.apply(topo, &geom.areas, &s, k - done);
+        done = k;
+        *slot = crate::operators::dist2_v(geom, &s, n);
+    }
+    let (d1, d2) = (r[1] - r[0], r[2] - r[1]);
+    if d1 > 0.0 {
+        d2 / d1
+    } else if d2 > 0.0 {
+        f64::INFINITY
+    } else {
+        0.5
+    }
+}
+
+/// A finite-volume heat step on face normals: the flux across a jump edge is
+/// `τ l_e / d_e` times the difference of the two normals (`d_e` the distance of the face
+/// centroids), a consistent discretisation of the Laplace–Beltrami operator where graph
+/// averaging is not.
+struct Diffusion {
+    /// `l_e / d_e` per jump edge.
+    conductance: Vec<f64>,
+    /// One global time step: the median over faces of `s_τ / Σ_e l_e / d_e`, so a typical
+    /// face keeps half of its own normal per round.
+    tau: f64,
+}
+
+impl Diffusion {
+    fn new(
+        topo: &crate::topology::Topology,
+        geom: &crate::operators::Geometry,
+        positions: &[V3],
+        faces: &[[u32; 3]],
+    ) -> Self {
+        use rayon::prelude::*;
+        let c = crate::operators::centroids(positions, faces);
+        let mean_length =
+            geom.jump_lengths.iter().sum::<f64>() / geom.jump_lengths.len().max(1) as f64;
+        let conductance: Vec<f64> = topo
+            .jump_edges
+            .par_iter()
+            .zip(&geom.jump_lengths)
+            .map(|(e, &l)| {
+                let d = crate::operators::norm(crate::operators::sub(
+                    c[e.faces[0] as usize],
+                    c[e.faces[1] as usize],
+                ));
+                // Two centroids that coincide (degenerate faces) conduct like a typical edge.
+                l / d.max(1e-3 * mean_length)
+            })
+            .collect();
+        let mut ratios: Vec<f64> = (0..topo.n_faces)
+            .into_par_iter()
+            .filter_map(|f| {
+                let sum: f64 = topo
+                    .jumps_of_face(f)
+                    .iter()
+                    .map(|&j| conductance[j as usize])
+                    .sum();
+                (sum > 0.0).then(|| geom.areas[f] / sum)
+            })
+            .collect();
+        let tau = if ratios.is_empty() {
+            0.0
+        } else {
+            let mid = ratios.len() / 2;
+            *ratios.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1
+        };
+        Diffusion { conductance, tau }
+    }
+
+    /// `rounds` steps of the renormalised update `N_τ ← s_τ N_τ + τ Σ_e (l_e / d_e) σ_e N_τ'`.
+    fn apply(
+        &self,
+        topo: &crate::topology::Topology,
+        areas: &[f64],
+        normals: &[V3],
+        rounds: usize,
+    ) -> Vec<V3> {
+        use rayon::prelude::*;
+        let mut n = normals.to_vec();
+        for _ in 0..rounds {
+            n = (0..topo.n_faces)
+                .into_par_iter()
+                .map(|f| {
+                    let mut acc = [n[f][0] * areas[f], n[f][1] * areas[f], n[f][2] * areas[f]];
+                    for &j in topo.jumps_of_face(f) {
+                        let e = &topo.jump_edges[j as usize];
+                        let g = if e.faces[0] as usize == f {
+                            e.faces[1] as usize
+                        } else {
+                            e.faces[0] as usize
+                        };
+                        let w = self.tau * self.conductance[j as usize] * e.sign;
+                        for c in 0..3 {
+                            acc[c] += w * n[g][c];
+                        }
+                    }
+                    let l = crate::operators::norm(acc);
+                    if l > 0.0 {
+                        [acc[0] / l, acc[1] / l, acc[2] / l]
+                    } else {
+                        [0.0; 3]
+                    }
+                })
+                .collect();
+        }
+        n
     }
 }
 

@@ -108,6 +108,66 @@ fn erosion_tells_noise_from_detail() {
 }
 
 #[test]
+fn a_coarse_or_lightly_noisy_sphere_reads_plain() {
+    use tvdenoise::denoise::{run, DenoiseOptions};
+    // A 3.9k-face cube-sphere: its faces shrink towards the cube's corners, so graph averaging
+    // tilts even its clean normals, and at σ = 0.1 that tilt reads as detail (measured 1.70).
+    let clean = generate::sphere(18);
+    let input = noisy(&clean, 0.1, NoiseMode::Normal, 7);
+    let problem = Problem::new(&input, "sphere").expect("problem");
+    let e = problem.estimate;
+    let graph = e.erosion.expect("erosion on a smooth shape");
+    assert!(graph > params::EROSION_DETAIL, "graph erosion {graph}");
+    // The finite-volume diffusion keeps a sphere's normals: only the noise is removed.
+    let g = e
+        .geometric_erosion
+        .expect("geometric erosion with the erosion");
+    assert!(g < params::GEOMETRIC_EROSION_PLAIN, "geometric erosion {g}");
+    assert!(e.plainness > 0.99, "{e:?}");
+    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    // What the graph erosion alone made of it: the rule without the geometric reading.
+    let (alpha, r) = default_parameters(
+        e.x,
+        ShapeClass {
+            mean_jump: e.mean_jump,
+            impulsive: e.impulsive,
+            flatness: e.flatness,
+            plainness: params::plainness(graph),
+            height_noise: e.height_noise,
+            normal_spread: e.normal_spread,
+            mean_edge_length: problem.geometry.jump_lengths.iter().sum::<f64>()
+                / problem.geometry.jump_lengths.len() as f64,
+        },
+    );
+    let detailed = DenoiseOptions {
+        alpha: Some(alpha),
+        r: Some(r),
+        ..Default::default()
+    };
+    let detailed = run(&problem, &detailed, None, &mut |_| {}).expect("run");
+    let err = |d| msae_deg(d, &input, &clean);
+    let (plain, detail) = (err(default), err(detailed));
+    eprintln!("sphere 3.9k σ = 0.1: read as plain {plain:.3}°, as detailed (α {alpha:.0}, r {r:.3}) {detail:.3}°");
+    assert!(plain < 0.6 * detail, "{plain:.3}° vs {detail:.3}°");
+
+    // Detail still reads as detail at low noise: the bumpy sphere under σ = 0.05.
+    let e = estimate(&noisy(
+        &generate::bumpy_sphere(32, 0.04, 9.0),
+        0.05,
+        NoiseMode::Normal,
+        5,
+    ));
+    let g = e
+        .geometric_erosion
+        .expect("geometric erosion on a smooth shape");
+    assert!(
+        g > params::GEOMETRIC_EROSION_DETAIL,
+        "bumpy sphere: geometric erosion {g}"
+    );
+    assert!(e.plainness < 0.01, "{e:?}");
+}
+
+#[test]
 fn height_noise_reads_the_normal_displacement_in_every_mode() {
     let cube = generate::cube(24);
     let level = |sigma: f64, mode: NoiseMode| estimate(&noisy(&cube, sigma, mode, 9)).height_noise;
