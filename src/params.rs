@@ -221,10 +221,26 @@ pub fn plainness(erosion: f64) -> f64 {
     1.0 - smoothstep((erosion - EROSION_PLAIN) / (EROSION_DETAIL - EROSION_PLAIN))
 }
 
-/// α and r for a surface free of detail (the oracle on generated spheres of 9k and 35k faces,
-/// Gaussian and impulsive noise: α 6–11, r 0.17–0.48, r/α 0.02–0.05): heavy smoothing.
+/// α for a surface free of detail: heavy smoothing. The oracle's error valley on spheres runs
+/// along r/α (α 2.5–14 at the same error), so α is fixed and r carries the scale ([`plain_r`]).
 pub const ALPHA_PLAIN: f64 = 10.0;
-pub const R_PLAIN: f64 = 0.3;
+/// r/α of a plain surface at the mean edge length [`PLAIN_EDGE_REF`] (normalised frame), and the
+/// exponent of its fall with the edge length: the oracle's r/α on generated spheres was
+/// 0.0075–0.011 at 3.9k faces (h̄ 0.026), 0.011–0.018 at 9k (0.0175), 0.021 at 19k (0.012) and
+/// 0.042–0.050 at 35k–38k (0.0087), Gaussian and impulsive noise, σ = 0.05 to 0.3: a finer mesh
+/// of the same plain surface is smoothed over more rings. (A fixed r = 0.3, fitted at 9k and
+/// 35k faces, gave a 3.9k-face sphere 1.2–2.7× its oracle's error.)
+pub const PLAIN_R_PER_ALPHA: f64 = 0.045;
+pub const PLAIN_EDGE_REF: f64 = 0.0087;
+pub const PLAIN_EDGE_EXPONENT: f64 = 1.46;
+
+/// r for a plain surface whose jump edges are `mean_edge_length` long on average (normalised
+/// frame): `ALPHA_PLAIN · PLAIN_R_PER_ALPHA · (h̄ / PLAIN_EDGE_REF)^−PLAIN_EDGE_EXPONENT`, r/α
+/// clamped to [0.005, 0.2] (measured up to 100k faces, h̄ 0.0054, where it gives r/α 0.095).
+pub fn plain_r(mean_edge_length: f64) -> f64 {
+    let h = mean_edge_length.max(1e-9) / PLAIN_EDGE_REF;
+    ALPHA_PLAIN * (PLAIN_R_PER_ALPHA * h.powf(-PLAIN_EDGE_EXPONENT)).clamp(0.005, 0.2)
+}
 
 /// The CAD branch's α constants: `α = C · (spread / SPREAD_REF)^0.6 / (√h̄ · σ_h)`, σ_h the
 /// [`height_noise`] (median for Gaussian noise, root mean square for impulsive noise). Fitted
@@ -263,7 +279,7 @@ pub const CAD_R_IMPULSIVE: f64 = 0.7;
 ///   surfaces (Sec. 5.1), which is why it must depend on the shape;
 /// - in between, log α and r are blended by [`ShapeClass::flatness`];
 /// - on smooth shapes free of detail ([`ShapeClass::plainness`]) α and r move (in log scale)
-///   towards [`ALPHA_PLAIN`], [`R_PLAIN`]: with nothing to keep, the oracle smooths hard.
+///   towards [`ALPHA_PLAIN`], [`plain_r`]: with nothing to keep, the oracle smooths hard.
 pub fn default_parameters(x: f64, shape: ShapeClass) -> (f64, f64) {
     let x = if x.is_finite() { x } else { 1e6 };
     let flat = shape.flatness.clamp(0.0, 1.0);
@@ -302,7 +318,10 @@ pub fn default_parameters(x: f64, shape: ShapeClass) -> (f64, f64) {
     // its creases must be kept).
     let p = shape.plainness.clamp(0.0, 1.0) * (1.0 - flat);
     let mix = |a: f64, b: f64| (a.ln() * (1.0 - p) + b.ln() * p).exp();
-    (mix(alpha, ALPHA_PLAIN), mix(r, R_PLAIN))
+    (
+        mix(alpha, ALPHA_PLAIN),
+        mix(r, plain_r(shape.mean_edge_length)),
+    )
 }
 
 /// r on smooth shapes below the fitted range of eq. (17), and for impulsive noise.

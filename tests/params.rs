@@ -84,13 +84,18 @@ fn noisy_cad_shapes_are_flat_and_smooth_ones_are_not() {
 fn erosion_tells_noise_from_detail() {
     // On a sphere, averaging removes only noise: R(k) levels off and the ratio is ≈ 0.5.
     for (sigma, mode) in [(0.2, NoiseMode::Normal), (0.3, NoiseMode::Isotropic)] {
-        let e = estimate(&noisy(&generate::sphere(32), sigma, mode, 5));
+        let problem =
+            Problem::new(&noisy(&generate::sphere(32), sigma, mode, 5), "sphere").expect("problem");
+        let e = problem.estimate;
         let g = e.erosion.expect("erosion on a smooth shape");
         assert!(g < 0.58, "sphere {mode:?}: erosion {g}");
         assert!(e.plainness > 0.99);
-        // Plain shapes are smoothed hard: α and r of the sphere's oracle.
+        // Plain shapes are smoothed hard: the plain α, and r for the mesh's edge length.
+        let lengths = &problem.geometry.jump_lengths;
+        let h = lengths.iter().sum::<f64>() / lengths.len() as f64;
         assert!(
-            (e.alpha - 10.0).abs() < 0.5 && (e.r - 0.3).abs() < 0.02,
+            (e.alpha - params::ALPHA_PLAIN).abs() < 1e-9
+                && (e.r / params::plain_r(h) - 1.0).abs() < 1e-9,
             "{e:?}"
         );
     }
@@ -149,6 +154,16 @@ fn a_coarse_or_lightly_noisy_sphere_reads_plain() {
     let (plain, detail) = (err(default), err(detailed));
     eprintln!("sphere 3.9k σ = 0.1: read as plain {plain:.3}°, as detailed (α {alpha:.0}, r {r:.3}) {detail:.3}°");
     assert!(plain < 0.6 * detail, "{plain:.3}° vs {detail:.3}°");
+
+    // The plain r is that of the mesh's resolution: a finer sphere is smoothed over more rings.
+    let fine = estimate(&noisy(&generate::sphere(54), 0.1, NoiseMode::Normal, 7));
+    assert!(fine.plainness > 0.99, "{fine:?}");
+    assert!(
+        e.r < 0.4 * fine.r,
+        "3.9k faces r {}, 35k faces r {}",
+        e.r,
+        fine.r
+    );
 
     // Detail still reads as detail at low noise: the bumpy sphere under σ = 0.05.
     let e = estimate(&noisy(
@@ -261,7 +276,20 @@ fn the_rule_blends_its_classes_continuously() {
             ..base
         },
     );
-    assert!((plain.0 - 10.0).abs() < 1e-9 && (plain.1 - 0.3).abs() < 1e-12);
+    assert!(
+        (plain.0 - params::ALPHA_PLAIN).abs() < 1e-9
+            && (plain.1 - params::plain_r(0.015)).abs() < 1e-12,
+        "{plain:?}"
+    );
+    // The plain r falls with the edge length as measured, inside its clamp.
+    let ratio =
+        params::plain_r(params::PLAIN_EDGE_REF) / params::plain_r(2.0 * params::PLAIN_EDGE_REF);
+    assert!(
+        (ratio - 2f64.powf(params::PLAIN_EDGE_EXPONENT)).abs() < 1e-9,
+        "{ratio}"
+    );
+    assert_eq!(params::plain_r(1e-12), params::ALPHA_PLAIN * 0.2);
+    assert_eq!(params::plain_r(1.0), params::ALPHA_PLAIN * 0.005);
     // Degenerate statistics never give a non-finite or non-positive parameter.
     for s in [
         ShapeClass {
