@@ -244,7 +244,7 @@ impl Problem {
         // The erosion test costs 56 more averaging rounds; piecewise-flat shapes do not use it.
         let erosion = (crate::params::flatness(normal_spread) < 1.0)
             .then(|| crate::params::erosion(&topology, &geometry, &normals_in, &smooth));
-        let geometric_erosion = erosion.is_some().then(|| {
+        let geometric = erosion.is_some().then(|| {
             crate::params::geometric_erosion(
                 &topology,
                 &geometry,
@@ -261,7 +261,8 @@ impl Problem {
                 n_jump_edges: topology.jump_edges.len(),
                 normal_spread,
                 erosion,
-                geometric_erosion,
+                geometric_erosion: geometric.map(|g| g.0),
+                curvature_jump: geometric.map(|g| g.1),
                 height_noise: crate::params::height_noise(
                     &topology,
                     &positions,

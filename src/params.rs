@@ -102,6 +102,11 @@ pub struct Estimate {
     /// [`geometric_erosion`] of the input: ≈ 0.3 on a surface with no detail whatever its
     /// triangulation and noise level. `None` where [`erosion`] is.
     pub geometric_erosion: Option<f64>,
+    /// The 90th percentile of the jumps `‖[N]_e‖` after the [`geometric_erosion`]'s 64
+    /// rounds of diffusion: how far neighbouring normals turn on the surface once the noise is
+    /// gone (a sphere's jump is proportional to its edge length, a torus's tube turns faster).
+    /// Sets the plain r ([`plain_r`]). `None` where the erosion is.
+    pub curvature_jump: Option<f64>,
     /// How piecewise-flat the shape looks, 0..1 (from `normal_spread`).
     pub flatness: f64,
     /// How plain (free of detail) the shape looks, 0..1 (from `erosion` and
@@ -194,6 +199,8 @@ pub struct ShapeClass {
     pub normal_spread: f64,
     /// Mean length h̄ of the jump edges (normalised frame).
     pub mean_edge_length: f64,
+    /// [`Estimate::curvature_jump`] ([`PLAIN_CURVATURE_REF`] where not measured: flat shapes).
+    pub curvature_jump: f64,
 }
 
 fn smoothstep(t: f64) -> f64 {
@@ -224,22 +231,26 @@ pub fn plainness(erosion: f64) -> f64 {
 /// α for a surface free of detail: heavy smoothing. The oracle's error valley on spheres runs
 /// along r/α (α 2.5–14 at the same error), so α is fixed and r carries the scale ([`plain_r`]).
 pub const ALPHA_PLAIN: f64 = 10.0;
-/// r/α of a plain surface at the mean edge length [`PLAIN_EDGE_REF`] (normalised frame), and the
-/// exponent of its fall with the edge length: the oracle's r/α on generated spheres was
-/// 0.0075–0.011 at 3.9k faces (h̄ 0.026), 0.011–0.018 at 9k (0.0175), 0.021 at 19k (0.012) and
-/// 0.042–0.050 at 35k–38k (0.0087), Gaussian and impulsive noise, σ = 0.05 to 0.3: a finer mesh
-/// of the same plain surface is smoothed over more rings. (A fixed r = 0.3, fitted at 9k and
-/// 35k faces, gave a 3.9k-face sphere 1.2–2.7× its oracle's error.)
+/// r/α of a plain surface whose [`Estimate::curvature_jump`] is [`PLAIN_CURVATURE_REF`], and the
+/// exponent of its fall with that jump. On generated spheres the oracle's r/α was 0.0075–0.011
+/// at 3.9k faces, 0.011–0.018 at 9k, 0.021 at 19k and 0.042–0.050 at 35k–38k faces (Gaussian
+/// and impulsive noise, σ = 0.05 to 0.3): a finer mesh of the same plain surface is smoothed
+/// over more rings, and on a sphere the jump between neighbouring normals is proportional to
+/// the edge length (the fit is the same in either). What sets the limit is the curvature per
+/// edge, not the edge length: a torus of 11k faces (tube radius 0.4, jump 0.105) turns into
+/// facets above r/α ≈ 0.0095 (MSAE 0.44° below, 3.8–20° above), a sphere of the same
+/// resolution is best at 0.015. (A fixed r = 0.3, fitted at 9k and 35k faces, gave a
+/// 3.9k-face sphere 1.2–2.7× its oracle's error, the torus 15–22×.)
 pub const PLAIN_R_PER_ALPHA: f64 = 0.045;
-pub const PLAIN_EDGE_REF: f64 = 0.0087;
-pub const PLAIN_EDGE_EXPONENT: f64 = 1.46;
+pub const PLAIN_CURVATURE_REF: f64 = 0.023;
+pub const PLAIN_CURVATURE_EXPONENT: f64 = 1.46;
 
-/// r for a plain surface whose jump edges are `mean_edge_length` long on average (normalised
-/// frame): `ALPHA_PLAIN · PLAIN_R_PER_ALPHA · (h̄ / PLAIN_EDGE_REF)^−PLAIN_EDGE_EXPONENT`, r/α
-/// clamped to [0.005, 0.2] (measured up to 100k faces, h̄ 0.0054, where it gives r/α 0.095).
-pub fn plain_r(mean_edge_length: f64) -> f64 {
-    let h = mean_edge_length.max(1e-9) / PLAIN_EDGE_REF;
-    ALPHA_PLAIN * (PLAIN_R_PER_ALPHA * h.powf(-PLAIN_EDGE_EXPONENT)).clamp(0.005, 0.2)
+/// r for a plain surface of [`Estimate::curvature_jump`] `c`:
+/// `ALPHA_PLAIN · PLAIN_R_PER_ALPHA · (c / PLAIN_CURVATURE_REF)^−PLAIN_CURVATURE_EXPONENT`, r/α
+/// clamped to [0.002, 0.2] (measured up to 100k-face spheres, c = 0.015, r/α 0.086).
+pub fn plain_r(curvature_jump: f64) -> f64 {
+    let c = curvature_jump.max(1e-9) / PLAIN_CURVATURE_REF;
+    ALPHA_PLAIN * (PLAIN_R_PER_ALPHA * c.powf(-PLAIN_CURVATURE_EXPONENT)).clamp(0.002, 0.2)
 }
 
 /// The CAD branch's α constants: `α = C · (spread / SPREAD_REF)^0.6 / (√h̄ · σ_h)`, σ_h the
@@ -320,7 +331,7 @@ pub fn default_parameters(x: f64, shape: ShapeClass) -> (f64, f64) {
     let mix = |a: f64, b: f64| (a.ln() * (1.0 - p) + b.ln() * p).exp();
     (
         mix(alpha, ALPHA_PLAIN),
-        mix(r, plain_r(shape.mean_edge_length)),
+        mix(r, plain_r(shape.curvature_jump)),
     )
 }
 
@@ -340,6 +351,7 @@ pub struct InputStatistics {
     pub normal_spread: f64,
     pub erosion: Option<f64>,
     pub geometric_erosion: Option<f64>,
+    pub curvature_jump: Option<f64>,
     /// [`height_noise`] of the input: median and root mean square.
     pub height_noise: (f64, f64),
 }
@@ -374,6 +386,7 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         } else {
             0.0
         },
+        curvature_jump: stats.curvature_jump.unwrap_or(PLAIN_CURVATURE_REF),
     };
     let (alpha, r) = default_parameters(x, shape);
     Estimate {
@@ -386,6 +399,7 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         normal_spread: stats.normal_spread,
         erosion: stats.erosion,
         geometric_erosion: stats.geometric_erosion,
+        curvature_jump: stats.curvature_jump,
         flatness: shape.flatness,
         plainness: shape.plainness,
         height_noise: stats.height_noise,
@@ -562,8 +576,9 @@ pub fn geometric_plainness(erosion: f64) -> f64 {
     )
 }
 
-/// The ratio of [`erosion`] with [`diffuse_normals`] in place of [`smooth_normals`], all
-/// [`EROSION_PASSES`] rounds from `n`. Graph averaging weighs a neighbour by its area
+/// The ratio of [`erosion`] with a finite-volume diffusion in place of [`smooth_normals`], all
+/// [`EROSION_PASSES`] rounds from `n`, and (second) [`Estimate::curvature_jump`] of the last
+/// round. Graph averaging weighs a neighbour by its area
 /// whatever its distance, so on an uneven triangulation (a cube-sphere's corners, a coarse
 /// or jittered mesh) it tilts even a sphere's normals, and at low noise that tilt reads as
 /// detail (a 4k-face sphere under σ = 0.1: 1.70; 9k faces, σ = 0.05: 1.96). The
@@ -575,7 +590,7 @@ pub fn geometric_erosion(
     positions: &[V3],
     faces: &[[u32; 3]],
     n: &[V3],
-) -> f64 {
+) -> (f64, f64) {
     let diffusion = Diffusion::new(topo, geom, positions, faces);
     let mut done = 0;
     let mut s = n.to_vec();
@@ -586,13 +601,27 @@ pub fn geometric_erosion(
         *slot = crate::operators::dist2_v(geom, &s, n);
     }
     let (d1, d2) = (r[1] - r[0], r[2] - r[1]);
-    if d1 > 0.0 {
+    let ratio = if d1 > 0.0 {
         d2 / d1
     } else if d2 > 0.0 {
         f64::INFINITY
     } else {
         0.5
+    };
+    (ratio, jump_quantile(topo, &s, 0.9))
+}
+
+/// The `q` quantile of the jump magnitudes `‖[N]_e‖` of `n` (0 without jump edges).
+fn jump_quantile(topo: &crate::topology::Topology, n: &[V3], q: f64) -> f64 {
+    let mut j: Vec<f64> = crate::operators::jump(topo, n)
+        .iter()
+        .map(|v| crate::operators::norm(*v))
+        .collect();
+    if j.is_empty() {
+        return 0.0;
     }
+    let k = ((j.len() - 1) as f64 * q.clamp(0.0, 1.0)) as usize;
+    *j.select_nth_unstable_by(k, |a, b| a.total_cmp(b)).1
 }
 
 /// A finite-volume heat step on face normals: the flux across a jump edge is

@@ -90,12 +90,11 @@ fn erosion_tells_noise_from_detail() {
         let g = e.erosion.expect("erosion on a smooth shape");
         assert!(g < 0.58, "sphere {mode:?}: erosion {g}");
         assert!(e.plainness > 0.99);
-        // Plain shapes are smoothed hard: the plain α, and r for the mesh's edge length.
-        let lengths = &problem.geometry.jump_lengths;
-        let h = lengths.iter().sum::<f64>() / lengths.len() as f64;
+        // Plain shapes are smoothed hard: the plain α, and r for the surface's curvature.
+        let c = e.curvature_jump.expect("curvature with the erosion");
         assert!(
             (e.alpha - params::ALPHA_PLAIN).abs() < 1e-9
-                && (e.r / params::plain_r(h) - 1.0).abs() < 1e-9,
+                && (e.r / params::plain_r(c) - 1.0).abs() < 1e-9,
             "{e:?}"
         );
     }
@@ -142,6 +141,7 @@ fn a_coarse_or_lightly_noisy_sphere_reads_plain() {
             normal_spread: e.normal_spread,
             mean_edge_length: problem.geometry.jump_lengths.iter().sum::<f64>()
                 / problem.geometry.jump_lengths.len() as f64,
+            curvature_jump: e.curvature_jump.expect("curvature"),
         },
     );
     let detailed = DenoiseOptions {
@@ -231,6 +231,7 @@ fn the_rule_blends_its_classes_continuously() {
         height_noise: (0.15, 0.22),
         normal_spread: 0.3,
         mean_edge_length: 0.015,
+        curvature_jump: 0.03,
     };
     let x = 200.0;
     let organic = default_parameters(x, base);
@@ -278,18 +279,18 @@ fn the_rule_blends_its_classes_continuously() {
     );
     assert!(
         (plain.0 - params::ALPHA_PLAIN).abs() < 1e-9
-            && (plain.1 - params::plain_r(0.015)).abs() < 1e-12,
+            && (plain.1 - params::plain_r(0.03)).abs() < 1e-12,
         "{plain:?}"
     );
-    // The plain r falls with the edge length as measured, inside its clamp.
-    let ratio =
-        params::plain_r(params::PLAIN_EDGE_REF) / params::plain_r(2.0 * params::PLAIN_EDGE_REF);
+    // The plain r falls with the curvature as measured, inside its clamp.
+    let ratio = params::plain_r(params::PLAIN_CURVATURE_REF)
+        / params::plain_r(2.0 * params::PLAIN_CURVATURE_REF);
     assert!(
-        (ratio - 2f64.powf(params::PLAIN_EDGE_EXPONENT)).abs() < 1e-9,
+        (ratio - 2f64.powf(params::PLAIN_CURVATURE_EXPONENT)).abs() < 1e-9,
         "{ratio}"
     );
     assert_eq!(params::plain_r(1e-12), params::ALPHA_PLAIN * 0.2);
-    assert_eq!(params::plain_r(1.0), params::ALPHA_PLAIN * 0.005);
+    assert_eq!(params::plain_r(10.0), params::ALPHA_PLAIN * 0.002);
     // Degenerate statistics never give a non-finite or non-positive parameter.
     for s in [
         ShapeClass {
