@@ -104,6 +104,32 @@ pub fn bumpy_sphere(n: usize, height: f64, frequency: f64) -> Mesh {
     m
 }
 
+/// A torus of radii 1 (centre to tube centre) and `tube`, as `n` × `m` quads split in two
+/// (`n` around the axis, `m` around the tube): a plain surface whose curvature varies, and is
+/// negative on the inner side, where a sphere's is one constant. Faces = 2 n m.
+pub fn torus(n: usize, m: usize, tube: f64) -> Mesh {
+    let (n, m) = (n.max(3), m.max(3));
+    let mut positions = Vec::with_capacity(n * m);
+    for i in 0..n {
+        let u = std::f64::consts::TAU * i as f64 / n as f64;
+        for j in 0..m {
+            let v = std::f64::consts::TAU * j as f64 / m as f64;
+            let w = 1.0 + tube * v.cos();
+            positions.push([w * u.cos(), w * u.sin(), tube * v.sin()]);
+        }
+    }
+    let id = |i: usize, j: usize| ((i % n) * m + j % m) as u32;
+    let mut faces = Vec::with_capacity(2 * n * m);
+    for i in 0..n {
+        for j in 0..m {
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            faces.push([a, b, c]);
+            faces.push([a, c, d]);
+        }
+    }
+    Mesh::new(positions, faces)
+}
+
 /// A CAD-like part: a 2 × 1 × 0.6 block with sharp 90° creases, a shallow step across the top
 /// (a rise of half a grid cell over one cell, two ~27° creases) and a smooth bulge on the
 /// front side. `n` is the number of grid cells per unit length (faces ≈ 2·(2·1 + 2·0.6 +

@@ -1,4 +1,5 @@
-//! The project's own shapes: the planar block and the jitter that makes irregular meshes.
+//! The project's own shapes: the planar block, the torus, and the jitter that makes irregular
+//! meshes.
 
 use tvdenoise::generate;
 use tvdenoise::operators::Geometry;
@@ -51,6 +52,38 @@ fn the_block_is_a_closed_box_of_planes() {
             "side {c}: {}",
             hi[c] - lo[c]
         );
+    }
+}
+
+#[test]
+fn the_torus_is_closed_oriented_and_on_its_radii() {
+    let (n, m, tube) = (30, 12, 0.4);
+    let mesh = generate::torus(n, m, tube);
+    assert_eq!(mesh.n_faces(), 2 * n * m);
+    assert_eq!(mesh.n_vertices(), n * m);
+    let (t, g) = geometry(&mesh);
+    assert_eq!(t.n_boundary_edges, 0);
+    assert_eq!(t.n_nonmanifold_edges, 0);
+    // Euler characteristic 0 (genus 1): V − E + F.
+    assert_eq!(
+        mesh.n_vertices() as i64 - t.edges.len() as i64 + mesh.n_faces() as i64,
+        0
+    );
+    for p in &mesh.positions {
+        let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
+        let d = ((rho - 1.0).powi(2) + p[2] * p[2]).sqrt();
+        assert!((d - tube).abs() < 1e-12, "off the tube: {d}");
+    }
+    // Outward normals: every face normal points away from the tube's centre circle.
+    for (f, nrm) in mesh.faces.iter().zip(&g.normals) {
+        let c = f.iter().fold([0.0; 3], |a, &v| {
+            let q = mesh.positions[v as usize];
+            [a[0] + q[0] / 3.0, a[1] + q[1] / 3.0, a[2] + q[2] / 3.0]
+        });
+        let rho = (c[0] * c[0] + c[1] * c[1]).sqrt();
+        let axis = [c[0] / rho, c[1] / rho, 0.0];
+        let out = [c[0] - axis[0], c[1] - axis[1], c[2]];
+        assert!(out[0] * nrm[0] + out[1] * nrm[1] + out[2] * nrm[2] > 0.0);
     }
 }
 

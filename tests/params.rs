@@ -183,6 +183,38 @@ fn a_coarse_or_lightly_noisy_sphere_reads_plain() {
 }
 
 #[test]
+fn a_torus_is_smoothed_short_of_facets() {
+    use tvdenoise::denoise::{run, DenoiseOptions};
+    // 11.5k faces, tube radius 0.4: plain, but its tube turns 2.4× faster per edge than a
+    // sphere's of the same resolution, and TV cuts it into facets above r/α ≈ 0.0095.
+    let clean = generate::torus(120, 48, 0.4);
+    let input = noisy(&clean, 0.2, NoiseMode::Normal, 500);
+    let problem = Problem::new(&input, "torus").expect("problem");
+    let e = problem.estimate;
+    assert!(e.plainness > 0.99, "{e:?}");
+    let c = e.curvature_jump.expect("curvature on a smooth shape");
+    let sphere = estimate(&noisy(&generate::sphere(27), 0.2, NoiseMode::Normal, 500));
+    let c_sphere = sphere.curvature_jump.expect("curvature on a smooth shape");
+    assert!(c > 2.0 * c_sphere, "torus {c}, sphere {c_sphere}");
+    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    // The plain r of that sphere, on the torus.
+    let sphere_r = DenoiseOptions {
+        alpha: Some(e.alpha),
+        r: Some(params::plain_r(c_sphere)),
+        ..Default::default()
+    };
+    let sphere_r = run(&problem, &sphere_r, None, &mut |_| {}).expect("run");
+    let err = |d| msae_deg(d, &input, &clean);
+    let (own, other) = (err(default), err(sphere_r));
+    eprintln!(
+        "torus σ = 0.2: its own r {:.3} {own:.3}°, the sphere's r {:.3} {other:.3}°",
+        e.r,
+        params::plain_r(c_sphere)
+    );
+    assert!(own < 1.2 && own < 0.25 * other, "{own:.3}° vs {other:.3}°");
+}
+
+#[test]
 fn height_noise_reads_the_normal_displacement_in_every_mode() {
     let cube = generate::cube(24);
     let level = |sigma: f64, mode: NoiseMode| estimate(&noisy(&cube, sigma, mode, 9)).height_noise;

@@ -18,6 +18,9 @@ pub enum Shape {
     Sphere,
     /// A unit sphere with bumps (--bump-height, --bumps): smooth, with detail.
     BumpySphere,
+    /// A torus of radii 1 and --tube (--n cells around the tube, 2.5 n around the axis):
+    /// smooth, no detail, curvature that varies.
+    Torus,
 }
 
 #[derive(clap::Args, Debug)]
@@ -28,7 +31,7 @@ pub struct Args {
     /// Output mesh (.obj, .off, .ply).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Grid cells per unit length (cube/sphere: per side).
+    /// Grid cells per unit length (cube/sphere: per side; torus: around the tube).
     #[arg(long, default_value_t = 24)]
     pub n: usize,
     /// Instead of --n, aim for about this many faces.
@@ -40,6 +43,9 @@ pub struct Args {
     /// bumpy-sphere: their frequency f (bumps about π / f wide).
     #[arg(long, default_value_t = 12.0)]
     pub bumps: f64,
+    /// torus: radius of the tube (the torus's own radius is 1).
+    #[arg(long, default_value_t = 0.4)]
+    pub tube: f64,
     /// Move the vertices along the surface by this many mean edge lengths (Gaussian; planes
     /// stay planes, creases stay): irregular triangles instead of the lattice's. 0: off.
     #[arg(long, default_value_t = 0.0)]
@@ -58,6 +64,7 @@ pub fn run(args: Args) -> Result<()> {
         (Shape::CadPart | Shape::Block, Some(f)) => {
             ((f as f64 / 15.2).sqrt().round() as usize).max(4)
         }
+        (Shape::Torus, Some(f)) => ((f as f64 / 5.0).sqrt().round() as usize).max(3),
         (_, Some(f)) => ((f as f64 / 12.0).sqrt().round() as usize).max(1),
         (_, None) => args.n,
     };
@@ -79,6 +86,18 @@ pub fn run(args: Args) -> Result<()> {
                 ));
             }
             generate::bumpy_sphere(n, args.bump_height, args.bumps)
+        }
+        Shape::Torus => {
+            if !(args.tube.is_finite() && args.tube > 0.0 && args.tube < 1.0) {
+                return Err(tvdenoise::Error::param(
+                    "tube",
+                    format!(
+                        "must be in (0, 1) (the torus's radius is 1), got {}",
+                        args.tube
+                    ),
+                ));
+            }
+            generate::torus((5 * n).div_ceil(2), n, args.tube)
         }
     };
     if !(args.jitter.is_finite() && (0.0..=1.0).contains(&args.jitter)) {
