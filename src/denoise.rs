@@ -361,6 +361,17 @@ pub struct DenoiseReport {
     pub curved_share: Option<f64>,
     /// Whether the first pass was run again with planar parameters (α and r above are those).
     pub planar_restart: bool,
+    /// [`crate::params::surface_detail`] of the first pass's output, on smooth shapes the rule
+    /// did not already take for plain (α and r both estimated, more than one pass, no planar
+    /// restart).
+    pub surface_detail: Option<f64>,
+    /// Whether the first pass was run again with the plainness that `surface_detail` gave
+    /// (α and r above are those): tried where it reads plainer than the input did, kept where
+    /// the plain output's [`crate::params::normal_displacement`] is the nearer to the noise's.
+    pub plain_restart: bool,
+    /// Where the plain restart was tried: the displacement of the first (detailed) output, of
+    /// the plain one, and the target ([`crate::params::DISCREPANCY_FACTOR`] × height noise).
+    pub displacements: Option<[f64; 3]>,
     /// Whether α / r came from the estimate (true) or the user (false).
     pub alpha_estimated: bool,
     pub r_estimated: bool,
@@ -532,10 +543,72 @@ pub fn run(
             report.converged = true;
             (normals, positions) =
                 run_pass(problem, alpha, r, &opts_out, device, progress, &mut report)?;
-        } else if problem.estimate.tangential_noise() {
-            // Noise with a strong tangential part: one more refinement pass.
-            opts_out.passes = opts.passes + crate::params::TANGENTIAL_EXTRA_PASSES;
-            report.tangential_noise = true;
+        } else {
+            // A smooth surface without detail whose curvature varies (an ellipsoid, a coarse
+            // torus) reads as detailed at low noise, where the input's erosion cannot tell its
+            // curvature from detail; the first pass's output, the noise gone, can.
+            let e = &problem.estimate;
+            if e.flatness < 1.0 && e.plainness < 1.0 {
+                let detail = crate::params::surface_detail(
+                    &problem.topology,
+                    &geometry,
+                    &positions,
+                    &problem.faces,
+                    &geometry.normals,
+                );
+                report.surface_detail = Some(detail);
+                let p = crate::params::detail_plainness(detail);
+                if p > e.plainness + 0.01 && !e.impulsive {
+                    let shape = crate::params::ShapeClass {
+                        plainness: p,
+                        ..e.shape()
+                    };
+                    let (alpha_p, r_p) = crate::params::default_parameters(e.x, shape);
+                    let converged = report.converged;
+                    report.converged = true;
+                    let (normals_p, positions_p) = run_pass(
+                        problem,
+                        alpha_p,
+                        r_p,
+                        &opts_out,
+                        device,
+                        progress,
+                        &mut report,
+                    )?;
+                    // Keep the plain output only where its displacement is the nearer to the
+                    // noise's, and not beyond it: bumps at the noise's scale read plain too, and
+                    // a plain output that moves the surface further than the noise did has
+                    // taken them away.
+                    let moved = |q: &[V3]| {
+                        crate::params::normal_displacement(
+                            &problem.topology,
+                            &problem.faces,
+                            &problem.positions,
+                            q,
+                            e.mean_edge_length,
+                        )
+                    };
+                    let target = crate::params::DISCREPANCY_FACTOR * e.height_noise.0;
+                    let (d_detail, d_plain) = (moved(&positions), moved(&positions_p));
+                    report.displacements = Some([d_detail, d_plain, target]);
+                    let miss = |d: f64| (d.max(1e-12) / target.max(1e-12)).ln().abs();
+                    let over = crate::params::PLAIN_DISPLACEMENT_MAX * target;
+                    if d_plain <= over && miss(d_plain) < miss(d_detail) {
+                        (alpha, r) = (alpha_p, r_p);
+                        report.alpha = alpha;
+                        report.r = r;
+                        report.plain_restart = true;
+                        (normals, positions) = (normals_p, positions_p);
+                    } else {
+                        report.converged = converged;
+                    }
+                }
+            }
+            if e.tangential_noise() {
+                // Noise with a strong tangential part: one more refinement pass.
+                opts_out.passes = opts.passes + crate::params::TANGENTIAL_EXTRA_PASSES;
+                report.tangential_noise = true;
+            }
         }
     }
     // Refinement passes (not in the paper): the previous output is the new input, α grows.

@@ -116,11 +116,27 @@ pub struct Estimate {
     pub height_noise: (f64, f64),
     /// True when `mean_jump / median_jump` says the noise is impulsive (few large jumps).
     pub impulsive: bool,
+    /// Mean length of the jump edges (normalised frame).
+    pub mean_edge_length: f64,
     pub alpha: f64,
     pub r: f64,
 }
 
 impl Estimate {
+    /// The [`ShapeClass`] the rule read (with `plainness` as estimated).
+    pub fn shape(&self) -> ShapeClass {
+        ShapeClass {
+            mean_jump: self.mean_jump,
+            impulsive: self.impulsive,
+            flatness: self.flatness,
+            plainness: self.plainness,
+            height_noise: self.height_noise,
+            normal_spread: self.normal_spread,
+            mean_edge_length: self.mean_edge_length,
+            curvature_jump: self.curvature_jump.unwrap_or(PLAIN_CURVATURE_REF),
+        }
+    }
+
     /// `mean_jump / median height noise`: how much more the noise tilts the normals than it
     /// moves the vertices off the surface (see [`TANGENTIAL_NOISE_RATIO`]); 0 without noise.
     pub fn tangential_ratio(&self) -> f64 {
@@ -404,6 +420,7 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         plainness: shape.plainness,
         height_noise: stats.height_noise,
         impulsive,
+        mean_edge_length: shape.mean_edge_length,
         alpha,
         r,
     }
@@ -564,10 +581,12 @@ pub fn erosion(
 
 /// [`geometric_erosion`] below this is fully plain, above [`GEOMETRIC_EROSION_DETAIL`] it
 /// leaves the call to [`erosion`] (measured: spheres of 4k–38k faces, regular and jittered,
-/// σ = 0.05 to 0.3 and impulsive noise, 0.28–0.34; every detailed input ≥ 0.44, the least
-/// igea under isotropic σ = 0.3, bunny ≥ 0.62, bumpy spheres ≥ 0.50).
-pub const GEOMETRIC_EROSION_PLAIN: f64 = 0.36;
-pub const GEOMETRIC_EROSION_DETAIL: f64 = 0.41;
+/// σ = 0.05 to 0.3 and impulsive noise, and tori, 0.28–0.34; every detailed input ≥ 0.39: a
+/// 4k-face bumpy sphere under σ = 0.1, whose bumps are four edges wide, 0.393, igea under
+/// isotropic σ = 0.3 0.44, bunny ≥ 0.62, the other bumpy spheres ≥ 0.50). A surface it misses
+/// is left to the plain restart (`surface_detail`).
+pub const GEOMETRIC_EROSION_PLAIN: f64 = 0.35;
+pub const GEOMETRIC_EROSION_DETAIL: f64 = 0.38;
 
 /// Plainness from [`geometric_erosion`] (1 plain, 0 undecided).
 pub fn geometric_plainness(erosion: f64) -> f64 {
@@ -591,15 +610,7 @@ pub fn geometric_erosion(
     faces: &[[u32; 3]],
     n: &[V3],
 ) -> (f64, f64) {
-    let diffusion = Diffusion::new(topo, geom, positions, faces);
-    let mut done = 0;
-    let mut s = n.to_vec();
-    let mut r = [0.0; 3];
-    for (slot, &k) in r.iter_mut().zip(&EROSION_PASSES) {
-        s = diffusion.apply(topo, &geom.areas, &s, k - done);
-        done = k;
-        *slot = crate::operators::dist2_v(geom, &s, n);
-    }
+    let (r, s) = diffusion_residuals(topo, geom, positions, faces, n);
     let (d1, d2) = (r[1] - r[0], r[2] - r[1]);
     let ratio = if d1 > 0.0 {
         d2 / d1
@@ -609,6 +620,117 @@ pub fn geometric_erosion(
         0.5
     };
     (ratio, jump_quantile(topo, &s, 0.9))
+}
+
+/// `R(k)`, the area-weighted mean of `‖D^k N − N‖²` after k = [`EROSION_PASSES`] rounds of the
+/// finite-volume diffusion `D`, and `D^64 N`.
+fn diffusion_residuals(
+    topo: &crate::topology::Topology,
+    geom: &crate::operators::Geometry,
+    positions: &[V3],
+    faces: &[[u32; 3]],
+    n: &[V3],
+) -> ([f64; 3], Vec<V3>) {
+    let diffusion = Diffusion::new(topo, geom, positions, faces);
+    let total: f64 = geom.areas.iter().sum();
+    let mut done = 0;
+    let mut s = n.to_vec();
+    let mut r = [0.0; 3];
+    for (slot, &k) in r.iter_mut().zip(&EROSION_PASSES) {
+        s = diffusion.apply(topo, &geom.areas, &s, k - done);
+        done = k;
+        *slot = crate::operators::dist2_v(geom, &s, n) / total.max(f64::MIN_POSITIVE);
+    }
+    (r, s)
+}
+
+/// How much detail a denoised surface has, free of the noise that blurs [`erosion`]'s reading:
+/// the growth of `R(64)` beyond what noise alone would give (`R(64) − R(32) − (R(32) − R(16))
+/// / 2`, 0 for a residual falling as 1/k), with `R` of [`diffusion_residuals`] on `n`, over
+/// `h̄⁴` (`h̄` the mean jump-edge length, normalised frame). Where the detail is wider than the
+/// diffusion's reach the growth scales with `h̄⁴` (11.5k and 46k-face tori: 2.05e3 and 2.14e3),
+/// so the ratio is the surface's and not its resolution's. Read on the first pass's output:
+/// smooth surfaces without detail (ellipsoid, tori, clean or denoised) 1.7e3–4.4e3; detailed
+/// ones 3.2e5 (a bumpy sphere) to 5e7 (igea).
+pub fn surface_detail(
+    topo: &crate::topology::Topology,
+    geom: &crate::operators::Geometry,
+    positions: &[V3],
+    faces: &[[u32; 3]],
+    n: &[V3],
+) -> f64 {
+    let (r, _) = diffusion_residuals(topo, geom, positions, faces, n);
+    let excess = r[2] - r[1] - 0.5 * (r[1] - r[0]);
+    let h = geom.jump_lengths.iter().sum::<f64>() / geom.jump_lengths.len().max(1) as f64;
+    excess / h.max(1e-9).powi(4)
+}
+
+/// [`surface_detail`] of the first pass's output below this reads plain, above
+/// [`DETAIL_DETAILED`] detailed, blended (log scale) between.
+pub const DETAIL_PLAIN: f64 = 1e4;
+pub const DETAIL_DETAILED: f64 = 4e4;
+
+/// The median over vertices of `|(q_v − p_v) · n_v| / h̄`: how far an output `q` moved from
+/// the input `p` across the surface (`n_v` the area-weighted vertex normal of `q`, `h̄` the
+/// mean jump-edge length). Where the output is the clean surface this is the noise's own
+/// displacement: `0.674 σ` for Gaussian noise of σ mean edge lengths.
+pub fn normal_displacement(
+    topo: &crate::topology::Topology,
+    faces: &[[u32; 3]],
+    input: &[V3],
+    output: &[V3],
+    mean_edge_length: f64,
+) -> f64 {
+    use rayon::prelude::*;
+    let normals: Vec<V3> = faces
+        .par_iter()
+        .map(|f| {
+            let [a, b, c] = f.map(|v| output[v as usize]);
+            crate::operators::cross(crate::operators::sub(b, a), crate::operators::sub(c, a))
+        })
+        .collect();
+    let mut d: Vec<f64> = (0..topo.n_vertices)
+        .into_par_iter()
+        .filter_map(|v| {
+            let mut n = [0.0; 3];
+            for &f in topo.faces_of_vertex(v) {
+                for k in 0..3 {
+                    n[k] += normals[f as usize][k];
+                }
+            }
+            let l = crate::operators::norm(n);
+            (l > 0.0).then(|| {
+                let m = crate::operators::sub(output[v], input[v]);
+                crate::operators::dot(m, n).abs() / l
+            })
+        })
+        .collect();
+    if d.is_empty() || mean_edge_length.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return 0.0;
+    }
+    let mid = d.len() / 2;
+    *d.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1 / mean_edge_length
+}
+
+/// The [`normal_displacement`] a denoised output should have, per unit of the input's median
+/// [`height_noise`]: `0.674 / 0.728` (the height noise reads the umbrella offset, whose
+/// deviation is `σ √(1 + 1/6)`). The plain restart keeps the output whose displacement is the
+/// nearer to it in ratio (Morozov's discrepancy principle): on the surfaces it was made for
+/// (an ellipsoid, a coarse fat torus, a sphere with bumps smaller than the noise) the plain
+/// output's was 0.77–1.04× this and the detailed one's 0.44–0.75×; on a coarse bumpy sphere
+/// whose bumps, four edges wide, are lost to the plain output, 1.15× against 0.65×.
+pub const DISCREPANCY_FACTOR: f64 = 0.926;
+/// The plain restart's output may move the surface by at most this much more than the noise
+/// did ([`DISCREPANCY_FACTOR`] × height noise): measured 0.82–1.04× where the plain output was
+/// the better one, 1.15× on the coarse bumpy sphere whose bumps it lost.
+pub const PLAIN_DISPLACEMENT_MAX: f64 = 1.1;
+
+/// Plainness from [`surface_detail`] (1 plain, 0 detailed).
+pub fn detail_plainness(detail: f64) -> f64 {
+    if detail.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return 1.0;
+    }
+    1.0 - smoothstep((detail / DETAIL_PLAIN).ln() / (DETAIL_DETAILED / DETAIL_PLAIN).ln())
 }
 
 /// The `q` quantile of the jump magnitudes `‖[N]_e‖` of `n` (0 without jump edges).

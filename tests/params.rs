@@ -215,6 +215,57 @@ fn a_torus_is_smoothed_short_of_facets() {
 }
 
 #[test]
+fn a_smooth_surface_read_as_detailed_is_restarted_plain_where_the_noise_says_so() {
+    use tvdenoise::denoise::{run, DenoiseOptions};
+    // An ellipsoid 2 × 1 × 0.7 (the 8.7k-face sphere scaled): plain, but its curvature varies,
+    // so at σ = 0.1 the input's erosion reads detail; the first pass's output does not.
+    let mut clean = generate::sphere(27);
+    for p in &mut clean.positions {
+        *p = [2.0 * p[0], p[1], 0.7 * p[2]];
+    }
+    let input = noisy(&clean, 0.1, NoiseMode::Normal, 400);
+    let problem = Problem::new(&input, "ellipsoid").expect("problem");
+    assert!(problem.estimate.plainness < 0.01, "{:?}", problem.estimate);
+    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let detail = default
+        .report
+        .surface_detail
+        .expect("read on a smooth shape");
+    assert!(detail < params::DETAIL_PLAIN, "surface detail {detail}");
+    assert!(
+        default.report.plain_restart,
+        "{:?}",
+        default.report.displacements
+    );
+    // The input's parameters, given: no restart.
+    let given = DenoiseOptions {
+        alpha: Some(problem.estimate.alpha),
+        r: Some(problem.estimate.r),
+        ..Default::default()
+    };
+    let given = run(&problem, &given, None, &mut |_| {}).expect("run");
+    assert!(!given.report.plain_restart && given.report.surface_detail.is_none());
+    let err = |d| msae_deg(d, &input, &clean);
+    let (plain, detailed) = (err(default), err(given));
+    eprintln!("ellipsoid σ = 0.1: restarted plain {plain:.3}°, as read {detailed:.3}°");
+    assert!(plain < 0.6 * detailed, "{plain:.3}° vs {detailed:.3}°");
+
+    // A coarse bumpy sphere (3.9k faces, bumps four edges wide): its first output reads plain
+    // too, but the plain output moves the surface further than the noise did (it takes the
+    // bumps away), so the restart is not kept.
+    let clean = generate::bumpy_sphere(18, 0.03, 12.0);
+    let input = noisy(&clean, 0.1, NoiseMode::Normal, 600);
+    let problem = Problem::new(&input, "bumpy").expect("problem");
+    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let [_, d_plain, target] = default.report.displacements.expect("the restart is tried");
+    assert!(
+        d_plain > params::PLAIN_DISPLACEMENT_MAX * target,
+        "{d_plain} vs {target}"
+    );
+    assert!(!default.report.plain_restart);
+}
+
+#[test]
 fn height_noise_reads_the_normal_displacement_in_every_mode() {
     let cube = generate::cube(24);
     let level = |sigma: f64, mode: NoiseMode| estimate(&noisy(&cube, sigma, mode, 9)).height_noise;

@@ -256,6 +256,19 @@ fn print_summary(s: &Summary) {
             }
         );
     }
+    if let Some(d) = r.surface_detail {
+        let tried = match r.displacements {
+            Some([detail, plain, target]) => format!(
+                "; run again plain: it moved the surface by {plain:.3} against {detail:.3} as read and the noise's {target:.3} (edge lengths), so the {} output is kept",
+                if r.plain_restart { "plain" } else { "first" }
+            ),
+            None => String::new(),
+        };
+        println!(
+            "detail: {d:.3e} on the first pass's output (plain below {:.0e}){tried}",
+            tvdenoise::params::DETAIL_PLAIN
+        );
+    }
     if let (true, Some(e)) = (r.tangential_noise, &r.estimate) {
         println!(
             "noise: largely tangential (mean jump / height noise {:.2} >= {}), so {} passes",
