@@ -361,6 +361,9 @@ pub struct DenoiseReport {
     pub curved_share: Option<f64>,
     /// Whether the first pass was run again with planar parameters (α and r above are those).
     pub planar_restart: bool,
+    /// Whether the first pass was run again with [`crate::params::curved_parameters`] and kept:
+    /// a piecewise-flat shape whose first output is mostly curved (α and r above are those).
+    pub curved_restart: bool,
     /// [`crate::params::surface_detail`] of the first pass's output, on smooth shapes the rule
     /// did not already take for plain (α and r both estimated, more than one pass, no planar
     /// restart).
@@ -369,8 +372,9 @@ pub struct DenoiseReport {
     /// (α and r above are those): tried where it reads plainer than the input did, kept where
     /// the plain output's [`crate::params::normal_displacement`] is the nearer to the noise's.
     pub plain_restart: bool,
-    /// Where the plain restart was tried: the displacement of the first (detailed) output, of
-    /// the plain one, and the target ([`crate::params::DISCREPANCY_FACTOR`] × height noise).
+    /// Where the plain or the curved restart was tried: the displacement of the first output,
+    /// of the restarted one, and the target ([`crate::params::DISCREPANCY_FACTOR`] × height
+    /// noise); the restart is kept where the restarted one is the nearer and not over 1.1×.
     pub displacements: Option<[f64; 3]>,
     /// Whether α / r came from the estimate (true) or the user (false).
     pub alpha_estimated: bool,
@@ -548,7 +552,35 @@ pub fn run(
             // torus) reads as detailed at low noise, where the input's erosion cannot tell its
             // curvature from detail; the first pass's output, the noise gone, can.
             let e = &problem.estimate;
-            if e.flatness < 1.0 && e.plainness < 1.0 {
+            // A piecewise-flat shape whose smooth curved parts are most of it (a capped
+            // cylinder) wants the heavier smoothing of a curved surface, kept short of facets.
+            // (Only where the CAD branch leads: smooth shapes are all curved.)
+            let t = crate::params::curvedness(share) * e.flatness;
+            if e.flatness >= 0.5 && t > 0.0 {
+                let (alpha_c, r_c) = crate::params::curved_parameters(alpha, r, t);
+                let converged = report.converged;
+                report.converged = true;
+                let (normals_c, positions_c) = run_pass(
+                    problem,
+                    alpha_c,
+                    r_c,
+                    &opts_out,
+                    device,
+                    progress,
+                    &mut report,
+                )?;
+                let (d, keep) = discrepancy(problem, &positions, &positions_c);
+                report.displacements = Some(d);
+                if keep {
+                    (alpha, r) = (alpha_c, r_c);
+                    report.alpha = alpha;
+                    report.r = r;
+                    report.curved_restart = true;
+                    (normals, positions) = (normals_c, positions_c);
+                } else {
+                    report.converged = converged;
+                }
+            } else if e.flatness < 1.0 && e.plainness < 1.0 {
                 let detail = crate::params::surface_detail(
                     &problem.topology,
                     &geometry,
@@ -575,25 +607,11 @@ pub fn run(
                         progress,
                         &mut report,
                     )?;
-                    // Keep the plain output only where its displacement is the nearer to the
-                    // noise's, and not beyond it: bumps at the noise's scale read plain too, and
-                    // a plain output that moves the surface further than the noise did has
-                    // taken them away.
-                    let moved = |q: &[V3]| {
-                        crate::params::normal_displacement(
-                            &problem.topology,
-                            &problem.faces,
-                            &problem.positions,
-                            q,
-                            e.mean_edge_length,
-                        )
-                    };
-                    let target = crate::params::DISCREPANCY_FACTOR * e.height_noise.0;
-                    let (d_detail, d_plain) = (moved(&positions), moved(&positions_p));
-                    report.displacements = Some([d_detail, d_plain, target]);
-                    let miss = |d: f64| (d.max(1e-12) / target.max(1e-12)).ln().abs();
-                    let over = crate::params::PLAIN_DISPLACEMENT_MAX * target;
-                    if d_plain <= over && miss(d_plain) < miss(d_detail) {
+                    // Bumps at the noise's scale read plain too: the check keeps the plain
+                    // output only where it did not take them away.
+                    let (d, keep) = discrepancy(problem, &positions, &positions_p);
+                    report.displacements = Some(d);
+                    if keep {
                         (alpha, r) = (alpha_p, r_p);
                         report.alpha = alpha;
                         report.r = r;
@@ -652,6 +670,31 @@ pub fn run(
         normals,
         report,
     })
+}
+
+/// Morozov's discrepancy principle between a first output and a restarted one (positions in
+/// the normalised frame): their [`crate::params::normal_displacement`] from the input and the
+/// noise's own ([`crate::params::DISCREPANCY_FACTOR`] × the median height noise), and whether
+/// the restarted one is to be kept: nearer to the noise's in ratio, and not more than
+/// [`crate::params::PLAIN_DISPLACEMENT_MAX`] times it (an output that moved the surface further
+/// than the noise did has taken away some of the shape).
+fn discrepancy(problem: &Problem, first: &[V3], restarted: &[V3]) -> ([f64; 3], bool) {
+    let e = &problem.estimate;
+    let moved = |q: &[V3]| {
+        crate::params::normal_displacement(
+            &problem.topology,
+            &problem.faces,
+            &problem.positions,
+            q,
+            e.mean_edge_length,
+        )
+    };
+    let target = crate::params::DISCREPANCY_FACTOR * e.height_noise.0;
+    let (d_first, d_restarted) = (moved(first), moved(restarted));
+    let miss = |d: f64| (d.max(1e-12) / target.max(1e-12)).ln().abs();
+    let keep = d_restarted <= crate::params::PLAIN_DISPLACEMENT_MAX * target
+        && miss(d_restarted) < miss(d_first);
+    ([d_first, d_restarted, target], keep)
 }
 
 /// One pass of the method on `problem` at α and r: filter the normals (Algorithm 1), update

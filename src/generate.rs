@@ -130,6 +130,84 @@ pub fn torus(n: usize, m: usize, tube: f64) -> Mesh {
     Mesh::new(positions, faces)
 }
 
+/// A closed capped cylinder of `radius` and `height` about the z axis: `n` vertices around,
+/// `m` quads up the side (split in two), and flat caps of concentric rings whose vertex counts
+/// fall in proportion to their radius (about equilateral triangles, no slivers at the centre).
+/// A CAD shape whose smooth curved side is most of it: two sharp rims, no other feature.
+pub fn cylinder(n: usize, m: usize, radius: f64, height: f64) -> Mesh {
+    use std::f64::consts::TAU;
+    let (n, m) = (n.max(6), m.max(1));
+    let mut positions: Vec<[f64; 3]> = Vec::new();
+    let mut faces: Vec<[u32; 3]> = Vec::new();
+    let ring = |positions: &mut Vec<[f64; 3]>, r: f64, count: usize, z: f64, phase: f64| {
+        let first = positions.len() as u32;
+        for i in 0..count {
+            let a = TAU * (i as f64 + phase) / count as f64;
+            positions.push([r * a.cos(), r * a.sin(), z]);
+        }
+        (first..first + count as u32).collect::<Vec<u32>>()
+    };
+    // The band between two closed rings, advancing on whichever is behind; `up` orients it
+    // outwards when `b` lies above (side) or inside (caps, seen from outside) `a`.
+    let band = |faces: &mut Vec<[u32; 3]>, a: &[u32], b: &[u32], up: bool| {
+        let (na, nb) = (a.len(), b.len());
+        let (mut i, mut j) = (0, 0);
+        while i < na || j < nb {
+            let t = if j >= nb || (i < na && (i + 1) * nb <= (j + 1) * na) {
+                i += 1;
+                [a[(i - 1) % na], a[i % na], b[j % nb]]
+            } else {
+                j += 1;
+                [a[i % na], b[j % nb], b[(j - 1) % nb]]
+            };
+            faces.push(if up { t } else { [t[0], t[2], t[1]] });
+        }
+    };
+    let rings: Vec<Vec<u32>> = (0..=m)
+        .map(|j| {
+            ring(
+                &mut positions,
+                radius,
+                n,
+                height * (j as f64 / m as f64 - 0.5),
+                0.0,
+            )
+        })
+        .collect();
+    for j in 0..m {
+        band(&mut faces, &rings[j], &rings[j + 1], true);
+    }
+    let edge = TAU * radius / n as f64;
+    let steps = ((radius / edge).round() as usize).max(1);
+    for top in [false, true] {
+        let z = if top { 0.5 * height } else { -0.5 * height };
+        let mut outer = if top {
+            rings[m].clone()
+        } else {
+            rings[0].clone()
+        };
+        for k in (1..steps).rev() {
+            let count = ((n * k) as f64 / steps as f64).round().max(6.0) as usize;
+            let inner = ring(
+                &mut positions,
+                radius * k as f64 / steps as f64,
+                count,
+                z,
+                0.5 * (k % 2) as f64,
+            );
+            band(&mut faces, &outer, &inner, top);
+            outer = inner;
+        }
+        let centre = positions.len() as u32;
+        positions.push([0.0, 0.0, z]);
+        for i in 0..outer.len() {
+            let (a, b) = (outer[i], outer[(i + 1) % outer.len()]);
+            faces.push(if top { [a, b, centre] } else { [a, centre, b] });
+        }
+    }
+    Mesh::new(positions, faces)
+}
+
 /// A CAD-like part: a 2 × 1 × 0.6 block with sharp 90° creases, a shallow step across the top
 /// (a rise of half a grid cell over one cell, two ~27° creases) and a smooth bulge on the
 /// front side. `n` is the number of grid cells per unit length (faces ≈ 2·(2·1 + 2·0.6 +

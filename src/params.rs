@@ -881,6 +881,34 @@ pub fn smooth_normals(
     n
 }
 
+/// [`curved_share_off_creases`] of a first pass's output above which a piecewise-flat shape is
+/// mostly curved (blended up to [`CURVED_SHARE_HIGH`]): fandisk read 0.25–0.38 (29 inputs and
+/// noise samples), the generated part 0.075–0.22, capped cylinders 0.51–0.64.
+pub const CURVED_SHARE_LOW: f64 = 0.42;
+pub const CURVED_SHARE_HIGH: f64 = 0.50;
+/// On a mostly curved CAD shape (a capped cylinder, the side two thirds of its area) the
+/// CAD α is too light: the oracle's α was 0.12–0.5× the default's on two cylinders under
+/// σ = 0.1 to 0.3, and its r/α under the facet limit of the side's curvature (as on the
+/// torus, see [`PLAIN_R_PER_ALPHA`]). α × 0.2 with r/α ≤ 0.005 gave 1.19–1.43× the oracle's
+/// error on all six, where the default gave 1.9–3.6× (factors 0.3 and 0.45, r/α 0.01 and
+/// 0.02: up to 1.63×, 3.8×, 5.3×).
+pub const CURVED_ALPHA_FACTOR: f64 = 0.2;
+pub const CURVED_R_PER_ALPHA: f64 = 0.005;
+
+/// How mostly-curved a piecewise-flat shape is, from [`curved_share_off_creases`]: 0 to 1.
+pub fn curvedness(curved_share: f64) -> f64 {
+    smoothstep((curved_share - CURVED_SHARE_LOW) / (CURVED_SHARE_HIGH - CURVED_SHARE_LOW))
+}
+
+/// α and r for a mostly curved CAD shape at curvedness `t`: α × [`CURVED_ALPHA_FACTOR`]^t, r
+/// moved (log scale) by `t` towards `min(r, CURVED_R_PER_ALPHA × α')`.
+pub fn curved_parameters(alpha: f64, r: f64, t: f64) -> (f64, f64) {
+    let t = t.clamp(0.0, 1.0);
+    let a = alpha * CURVED_ALPHA_FACTOR.powf(t);
+    let r_c = r.min(CURVED_R_PER_ALPHA * a);
+    (a, (r.ln() * (1.0 - t) + r_c.ln() * t).exp())
+}
+
 /// [`curved_share_off_creases`] of a first pass's output below this is a fully planar shape,
 /// above [`PLANAR_SHARE_CURVED`] not planar, blended between. Measured on first-pass outputs:
 /// cubes and blocks 0.0000–0.0170 (1.5k–27k faces, regular and irregular triangulations, all

@@ -88,6 +88,54 @@ fn the_torus_is_closed_oriented_and_on_its_radii() {
 }
 
 #[test]
+fn the_cylinder_is_closed_oriented_and_free_of_slivers() {
+    let mesh = generate::cylinder(48, 12, 1.0, 2.0);
+    let (t, g) = geometry(&mesh);
+    assert_eq!(t.n_boundary_edges, 0);
+    assert_eq!(t.n_nonmanifold_edges, 0);
+    assert_eq!(t.n_inconsistent_edges, 0);
+    // Euler characteristic 2 (a sphere's topology).
+    assert_eq!(
+        mesh.n_vertices() as i64 - t.edges.len() as i64 + mesh.n_faces() as i64,
+        2
+    );
+    for (f, n) in mesh.faces.iter().zip(&g.normals) {
+        let c = f.iter().fold([0.0; 3], |a, &v| {
+            let q = mesh.positions[v as usize];
+            [a[0] + q[0] / 3.0, a[1] + q[1] / 3.0, a[2] + q[2] / 3.0]
+        });
+        let out = if n[2].abs() > 0.5 {
+            [0.0, 0.0, c[2]]
+        } else {
+            [c[0], c[1], 0.0]
+        };
+        assert!(
+            out[0] * n[0] + out[1] * n[1] + out[2] * n[2] > 0.0,
+            "inward face at {c:?}"
+        );
+        let rho = (c[0] * c[0] + c[1] * c[1]).sqrt();
+        assert!(rho <= 1.0 + 1e-12 && c[2].abs() <= 1.0 + 1e-12);
+    }
+    // The caps' rings thin out with the radius: no triangle much worse than the side's.
+    let worst = mesh
+        .faces
+        .iter()
+        .zip(&g.areas)
+        .map(|(f, a)| {
+            let p = f.map(|v| mesh.positions[v as usize]);
+            let l = (0..3)
+                .map(|k| {
+                    let (u, w) = (p[k], p[(k + 1) % 3]);
+                    (u[0] - w[0]).powi(2) + (u[1] - w[1]).powi(2) + (u[2] - w[2]).powi(2)
+                })
+                .fold(0.0, f64::max);
+            l / (a * 4.0 / 3f64.sqrt())
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 5.0, "aspect {worst}");
+}
+
+#[test]
 fn jitter_makes_irregular_triangles_and_keeps_planes_and_creases() {
     let cube = generate::cube(14);
     let j = generate::jitter(&cube, 0.35, 5);

@@ -266,6 +266,37 @@ fn a_smooth_surface_read_as_detailed_is_restarted_plain_where_the_noise_says_so(
 }
 
 #[test]
+fn a_mostly_curved_cad_shape_is_smoothed_harder() {
+    use tvdenoise::denoise::{run, DenoiseOptions};
+    // A capped cylinder (8.6k faces): piecewise-flat by its normals, but its smooth side is two
+    // thirds of it, and the CAD α fitted on fandisk and the part leaves its noise.
+    let clean = generate::cylinder(96, 30, 1.0, 2.0);
+    let input = noisy(&clean, 0.2, NoiseMode::Normal, 702);
+    let problem = Problem::new(&input, "cylinder").expect("problem");
+    assert!(problem.estimate.flatness > 0.99, "{:?}", problem.estimate);
+    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let share = default.report.curved_share.expect("the planar check ran");
+    assert!(share > params::CURVED_SHARE_HIGH, "curved share {share}");
+    assert!(
+        default.report.curved_restart,
+        "{:?}",
+        default.report.displacements
+    );
+    assert!(!default.report.planar_restart && !default.report.plain_restart);
+    let given = DenoiseOptions {
+        alpha: Some(problem.estimate.alpha),
+        r: Some(problem.estimate.r),
+        ..Default::default()
+    };
+    let given = run(&problem, &given, None, &mut |_| {}).expect("run");
+    assert!(!given.report.curved_restart);
+    let err = |d| msae_deg(d, &input, &clean);
+    let (curved, cad) = (err(default), err(given));
+    eprintln!("cylinder σ = 0.2: curved restart {curved:.3}°, the CAD parameters {cad:.3}°");
+    assert!(curved < 0.75 * cad, "{curved:.3}° vs {cad:.3}°");
+}
+
+#[test]
 fn height_noise_reads_the_normal_displacement_in_every_mode() {
     let cube = generate::cube(24);
     let level = |sigma: f64, mode: NoiseMode| estimate(&noisy(&cube, sigma, mode, 9)).height_noise;

@@ -251,6 +251,8 @@ fn print_summary(s: &Summary) {
                     ": a shape of planes, so the first pass was run again with the alpha and r above, eps = {:.1e} and {} passes",
                     r.eps, r.output_passes
                 )
+            } else if r.curved_restart {
+                ": mostly curved, so the first pass was run again with the heavier smoothing above".to_string()
             } else {
                 String::new()
             }

@@ -21,6 +21,9 @@ pub enum Shape {
     /// A torus of radii 1 and --tube (--n cells around the tube, 2.5 n around the axis):
     /// smooth, no detail, curvature that varies.
     Torus,
+    /// A capped cylinder of radius 1 and height 2 (--n vertices around, n / π rows up the
+    /// side): CAD, its smooth side two thirds of it, two sharp rims.
+    Cylinder,
 }
 
 #[derive(clap::Args, Debug)]
@@ -65,6 +68,10 @@ pub fn run(args: Args) -> Result<()> {
             ((f as f64 / 15.2).sqrt().round() as usize).max(4)
         }
         (Shape::Torus, Some(f)) => ((f as f64 / 5.0).sqrt().round() as usize).max(3),
+        // Side 2 n²/π faces, caps about n²/π together.
+        (Shape::Cylinder, Some(f)) => {
+            ((f as f64 * std::f64::consts::PI / 3.0).sqrt().round() as usize).max(6)
+        }
         (_, Some(f)) => ((f as f64 / 12.0).sqrt().round() as usize).max(1),
         (_, None) => args.n,
     };
@@ -99,6 +106,12 @@ pub fn run(args: Args) -> Result<()> {
             }
             generate::torus((5 * n).div_ceil(2), n, args.tube)
         }
+        Shape::Cylinder => generate::cylinder(
+            n.max(6),
+            ((n as f64 / std::f64::consts::PI).round() as usize).max(1),
+            1.0,
+            2.0,
+        ),
     };
     if !(args.jitter.is_finite() && (0.0..=1.0).contains(&args.jitter)) {
         return Err(tvdenoise::Error::param(
