@@ -343,8 +343,8 @@ pub struct DenoiseReport {
     /// The α and r used (by the first pass; pass k uses α · 4^(k−1), [`REFINE_ALPHA_FACTOR`]).
     pub alpha: f64,
     pub r: f64,
-    /// Passes run ([`DenoiseOptions::passes`], plus the first again after a planar restart);
-    /// the counts and times below are their sums.
+    /// Passes run ([`DenoiseOptions::passes`], plus the first again after a planar, plain or
+    /// curved restart, kept or not); the counts and times below are their sums.
     pub passes: usize,
     /// Passes that made the output: [`DenoiseOptions::passes`], plus
     /// [`crate::params::PLANAR_EXTRA_PASSES`] after a planar restart or

@@ -91,7 +91,7 @@ pub fn evaluate(
 }
 
 /// Evaluates one run of `opts`; the sample's α and r are the ones the run used (with both
-/// left open, the default rule's, after its planar check).
+/// left open, the default rule's, after its planar, plain and curved checks).
 fn evaluate_options(
     problem: &Problem,
     noisy: &Mesh,
@@ -145,8 +145,8 @@ pub fn tune(
         ));
     }
     let problem = Problem::new(noisy, "noisy")?;
-    // The default is what `denoise` does with α and r left open (the rule, then its planar
-    // check); the search is centred on the α and r it used.
+    // The default is what `denoise` does with α and r left open (the rule, then its planar,
+    // plain and curved checks); the search is centred on the α and r it used.
     let open = DenoiseOptions {
         alpha: None,
         r: None,
