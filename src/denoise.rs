@@ -558,27 +558,19 @@ pub fn run(
             let t = crate::params::curvedness(share) * e.flatness;
             if e.flatness >= 0.5 && t > 0.0 {
                 let (alpha_c, r_c) = crate::params::curved_parameters(alpha, r, t);
-                let converged = report.converged;
-                report.converged = true;
-                let (normals_c, positions_c) = run_pass(
+                let restarted = restart(
                     problem,
-                    alpha_c,
-                    r_c,
+                    (alpha_c, r_c),
                     &opts_out,
                     device,
                     progress,
                     &mut report,
+                    &positions,
                 )?;
-                let (d, keep) = discrepancy(problem, &positions, &positions_c);
-                report.displacements = Some(d);
-                if keep {
+                if let Some(out) = restarted {
                     (alpha, r) = (alpha_c, r_c);
-                    report.alpha = alpha;
-                    report.r = r;
                     report.curved_restart = true;
-                    (normals, positions) = (normals_c, positions_c);
-                } else {
-                    report.converged = converged;
+                    (normals, positions) = out;
                 }
             } else if e.flatness < 1.0 && e.plainness < 1.0 {
                 let detail = crate::params::surface_detail(
@@ -596,29 +588,21 @@ pub fn run(
                         ..e.shape()
                     };
                     let (alpha_p, r_p) = crate::params::default_parameters(e.x, shape);
-                    let converged = report.converged;
-                    report.converged = true;
-                    let (normals_p, positions_p) = run_pass(
+                    // Bumps at the noise's scale read plain too: the check keeps the plain
+                    // output only where it did not take them away.
+                    let restarted = restart(
                         problem,
-                        alpha_p,
-                        r_p,
+                        (alpha_p, r_p),
                         &opts_out,
                         device,
                         progress,
                         &mut report,
+                        &positions,
                     )?;
-                    // Bumps at the noise's scale read plain too: the check keeps the plain
-                    // output only where it did not take them away.
-                    let (d, keep) = discrepancy(problem, &positions, &positions_p);
-                    report.displacements = Some(d);
-                    if keep {
+                    if let Some(out) = restarted {
                         (alpha, r) = (alpha_p, r_p);
-                        report.alpha = alpha;
-                        report.r = r;
                         report.plain_restart = true;
-                        (normals, positions) = (normals_p, positions_p);
-                    } else {
-                        report.converged = converged;
+                        (normals, positions) = out;
                     }
                 }
             }
@@ -670,6 +654,34 @@ pub fn run(
         normals,
         report,
     })
+}
+
+/// Runs the first pass again from the input at `(alpha, r)` and keeps it where [`discrepancy`]
+/// prefers it to the first output (at `first` positions): the restarted normals and positions,
+/// with the report's α, r and convergence theirs, or `None` with the report's convergence
+/// left as the first pass had it (its counts and times include the discarded run either way).
+fn restart(
+    problem: &Problem,
+    (alpha, r): (f64, f64),
+    opts: &DenoiseOptions,
+    device: Option<&crate::gpu::GpuContext>,
+    progress: &mut dyn FnMut(usize),
+    report: &mut DenoiseReport,
+    first: &[V3],
+) -> Result<Option<(Vec<V3>, Vec<V3>)>> {
+    let converged = report.converged;
+    report.converged = true;
+    let (normals, positions) = run_pass(problem, alpha, r, opts, device, progress, report)?;
+    let (d, keep) = discrepancy(problem, first, &positions);
+    report.displacements = Some(d);
+    if keep {
+        report.alpha = alpha;
+        report.r = r;
+        Ok(Some((normals, positions)))
+    } else {
+        report.converged = converged;
+        Ok(None)
+    }
 }
 
 /// Morozov's discrepancy principle between a first output and a restarted one (positions in

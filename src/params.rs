@@ -810,35 +810,9 @@ impl Diffusion {
         normals: &[V3],
         rounds: usize,
     ) -> Vec<V3> {
-        use rayon::prelude::*;
-        let mut n = normals.to_vec();
-        for _ in 0..rounds {
-            n = (0..topo.n_faces)
-                .into_par_iter()
-                .map(|f| {
-                    let mut acc = [n[f][0] * areas[f], n[f][1] * areas[f], n[f][2] * areas[f]];
-                    for &j in topo.jumps_of_face(f) {
-                        let e = &topo.jump_edges[j as usize];
-                        let g = if e.faces[0] as usize == f {
-                            e.faces[1] as usize
-                        } else {
-                            e.faces[0] as usize
-                        };
-                        let w = self.tau * self.conductance[j as usize] * e.sign;
-                        for c in 0..3 {
-                            acc[c] += w * n[g][c];
-                        }
-                    }
-                    let l = crate::operators::norm(acc);
-                    if l > 0.0 {
-                        [acc[0] / l, acc[1] / l, acc[2] / l]
-                    } else {
-                        [0.0; 3]
-                    }
-                })
-                .collect();
-        }
-        n
+        weighted_rounds(topo, areas, normals, rounds, |j, _| {
+            self.tau * self.conductance[j as usize]
+        })
     }
 }
 
@@ -851,9 +825,21 @@ pub fn smooth_normals(
     normals: &[V3],
     passes: usize,
 ) -> Vec<V3> {
+    weighted_rounds(topo, areas, normals, passes, |_, g| areas[g])
+}
+
+/// `rounds` rounds of `N_τ ← normalise(s_τ N_τ + Σ_e weight(e, τ') σ_e N_τ')` over the jump
+/// edges `e` of each face `τ` (`τ'` the face across `e`); a zero sum gives a zero normal.
+fn weighted_rounds(
+    topo: &crate::topology::Topology,
+    areas: &[f64],
+    normals: &[V3],
+    rounds: usize,
+    weight: impl Fn(u32, usize) -> f64 + Sync,
+) -> Vec<V3> {
     use rayon::prelude::*;
     let mut n = normals.to_vec();
-    for _ in 0..passes {
+    for _ in 0..rounds {
         n = (0..topo.n_faces)
             .into_par_iter()
             .map(|f| {
@@ -865,8 +851,9 @@ pub fn smooth_normals(
                     } else {
                         e.faces[0] as usize
                     };
+                    let w = e.sign * weight(j, g);
                     for c in 0..3 {
-                        acc[c] += e.sign * areas[g] * n[g][c];
+                        acc[c] += w * n[g][c];
                     }
                 }
                 let l = crate::operators::norm(acc);
