@@ -548,9 +548,6 @@ pub fn run(
             (normals, positions) =
                 run_pass(problem, alpha, r, &opts_out, device, progress, &mut report)?;
         } else {
-            // A smooth surface without detail whose curvature varies (an ellipsoid, a coarse
-            // torus) reads as detailed at low noise, where the input's erosion cannot tell its
-            // curvature from detail; the first pass's output, the noise gone, can.
             let e = &problem.estimate;
             // A piecewise-flat shape whose smooth curved parts are most of it (a capped
             // cylinder) wants the heavier smoothing of a curved surface, kept short of facets.
@@ -573,6 +570,9 @@ pub fn run(
                     (normals, positions) = out;
                 }
             } else if e.flatness < 1.0 && e.plainness < 1.0 {
+                // A smooth surface without detail whose curvature varies (an ellipsoid, a coarse
+                // torus) reads as detailed at low noise, where the input's erosion cannot tell
+                // its curvature from detail; the first pass's output, the noise gone, can.
                 let detail = crate::params::surface_detail(
                     &problem.topology,
                     &geometry,
