@@ -569,6 +569,12 @@ pub fn erosion(
         done = k;
         *slot = crate::operators::dist2_v(geom, &s, n);
     }
+    residual_ratio(r)
+}
+
+/// `(R(64) − R(32)) / (R(32) − R(16))` of the residuals `r`; 0.5 (pure noise) where they do
+/// not grow at all.
+fn residual_ratio(r: [f64; 3]) -> f64 {
     let (d1, d2) = (r[1] - r[0], r[2] - r[1]);
     if d1 > 0.0 {
         d2 / d1
@@ -611,15 +617,7 @@ pub fn geometric_erosion(
     n: &[V3],
 ) -> (f64, f64) {
     let (r, s) = diffusion_residuals(topo, geom, positions, faces, n);
-    let (d1, d2) = (r[1] - r[0], r[2] - r[1]);
-    let ratio = if d1 > 0.0 {
-        d2 / d1
-    } else if d2 > 0.0 {
-        f64::INFINITY
-    } else {
-        0.5
-    };
-    (ratio, jump_quantile(topo, &s, 0.9))
+    (residual_ratio(r), jump_quantile(topo, &s, 0.9))
 }
 
 /// `R(k)`, the area-weighted mean of `‖D^k N − N‖²` after k = [`EROSION_PASSES`] rounds of the
