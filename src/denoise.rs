@@ -553,22 +553,9 @@ pub fn run(
             // cylinder) wants the heavier smoothing of a curved surface, kept short of facets.
             // (Only where the CAD branch leads: smooth shapes are all curved.)
             let t = crate::params::curvedness(share) * e.flatness;
-            if e.flatness >= 0.5 && t > 0.0 {
-                let (alpha_c, r_c) = crate::params::curved_parameters(alpha, r, t);
-                let restarted = restart(
-                    problem,
-                    (alpha_c, r_c),
-                    &opts_out,
-                    device,
-                    progress,
-                    &mut report,
-                    &positions,
-                )?;
-                if let Some(out) = restarted {
-                    (alpha, r) = (alpha_c, r_c);
-                    report.curved_restart = true;
-                    (normals, positions) = out;
-                }
+            // The restart to try, if any: its α and r, and whether it is the curved one.
+            let candidate = if e.flatness >= 0.5 && t > 0.0 {
+                Some((crate::params::curved_parameters(alpha, r, t), true))
             } else if e.flatness < 1.0 && e.plainness < 1.0 {
                 // A smooth surface without detail whose curvature varies (an ellipsoid, a coarse
                 // torus) reads as detailed at low noise, where the input's erosion cannot tell
@@ -582,28 +569,37 @@ pub fn run(
                 );
                 report.surface_detail = Some(detail);
                 let p = crate::params::detail_plainness(detail);
-                if p > e.plainness + 0.01 && !e.impulsive {
+                (p > e.plainness + 0.01 && !e.impulsive).then(|| {
                     let shape = crate::params::ShapeClass {
                         plainness: p,
                         ..e.shape()
                     };
-                    let (alpha_p, r_p) = crate::params::default_parameters(e.x, shape);
-                    // Bumps at the noise's scale read plain too: the check keeps the plain
-                    // output only where it did not take them away.
-                    let restarted = restart(
-                        problem,
-                        (alpha_p, r_p),
-                        &opts_out,
-                        device,
-                        progress,
-                        &mut report,
-                        &positions,
-                    )?;
-                    if let Some(out) = restarted {
-                        (alpha, r) = (alpha_p, r_p);
+                    (crate::params::default_parameters(e.x, shape), false)
+                })
+            } else {
+                None
+            };
+            if let Some((restart_params, curved)) = candidate {
+                // Bumps at the noise's scale read plain too, and a cylinder's smoothing could
+                // take away what is not curved: the check keeps the restarted output only where
+                // it did not take anything of the shape away.
+                let restarted = restart(
+                    problem,
+                    restart_params,
+                    &opts_out,
+                    device,
+                    progress,
+                    &mut report,
+                    &positions,
+                )?;
+                if let Some(out) = restarted {
+                    (alpha, r) = restart_params;
+                    if curved {
+                        report.curved_restart = true;
+                    } else {
                         report.plain_restart = true;
-                        (normals, positions) = out;
                     }
+                    (normals, positions) = out;
                 }
             }
             if e.tangential_noise() {
