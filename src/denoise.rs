@@ -364,6 +364,9 @@ pub struct DenoiseReport {
     /// Whether the first pass was run again with [`crate::params::curved_parameters`] and kept:
     /// a piecewise-flat shape whose first output is mostly curved (α and r above are those).
     pub curved_restart: bool,
+    /// [`crate::params::mean_jump_off_creases`] of the first pass's output, where the curved
+    /// restart was tried: the turn per edge its r follows.
+    pub curved_jump: Option<f64>,
     /// [`crate::params::surface_detail`] of the first pass's output, on smooth shapes the rule
     /// did not already take for plain (α and r both estimated, more than one pass, no planar
     /// restart).
@@ -555,7 +558,11 @@ pub fn run(
             let t = crate::params::curvedness(share) * e.flatness;
             // The restart to try, if any: its α and r, and whether it is the curved one.
             let candidate = if e.flatness >= 0.5 && t > 0.0 {
-                Some((crate::params::curved_parameters(alpha, r, t), true))
+                {
+                    let m = crate::params::mean_jump_off_creases(&problem.topology, &geometry);
+                    report.curved_jump = Some(m);
+                    Some((crate::params::curved_parameters(alpha, r, t, m), true))
+                }
             } else if e.flatness < 1.0 && e.plainness < 1.0 {
                 // A smooth surface without detail whose curvature varies (an ellipsoid, a coarse
                 // torus) reads as detailed at low noise, where the input's erosion cannot tell

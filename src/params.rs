@@ -872,25 +872,48 @@ fn weighted_rounds(
 pub const CURVED_SHARE_LOW: f64 = 0.42;
 pub const CURVED_SHARE_HIGH: f64 = 0.50;
 /// On a mostly curved CAD shape (a capped cylinder, the side two thirds of its area) the
-/// CAD α is too light: the oracle's α was 0.12–0.5× the default's on two cylinders under
-/// σ = 0.1 to 0.3, and its r/α under the facet limit of the side's curvature (as on the
-/// torus, see [`PLAIN_R_PER_ALPHA`]). α × 0.2 with r/α ≤ 0.005 gave 1.19–1.43× the oracle's
-/// error on all six, where the default gave 1.9–3.6× (factors 0.3 and 0.45, r/α 0.01 and
-/// 0.02: up to 1.63×, 3.8×, 5.3×).
-pub const CURVED_ALPHA_FACTOR: f64 = 0.2;
-pub const CURVED_R_PER_ALPHA: f64 = 0.005;
+/// CAD α is too light: the oracle's α was 0.12–0.5× the default's on cylinders under σ = 0.1
+/// to 0.3. α × 0.3 it is; r follows the curvature per edge ([`curved_r_per_alpha`]).
+pub const CURVED_ALPHA_FACTOR: f64 = 0.3;
+/// r/α of the curved restart at a mean jump of [`CURVED_JUMP_REF`] off the creases, and the
+/// power of that jump it falls with: past an r/α that falls as the side's turn per edge grows,
+/// the TV minimiser cuts the side into facets (as on the torus, see [`PLAIN_R_PER_ALPHA`]), and
+/// the oracle sits just below that limit. Measured on six cylinders (64, 96 and 160 vertices
+/// around, short and slender, 15 inputs under σ = 0.1–0.3; `tvdenoise tune`): the first fit,
+/// α × 0.2 and r/α ≤ 0.005, gave 1.53× the oracle's error (geometric mean, up to 5.4×); at
+/// α × 0.3 a fixed r/α of 0.008 1.26× (up to 1.7×), 0.012 1.53× (up to 4.3×: the slender ones
+/// facet); this rule 1.16× (up to 1.55×).
+pub const CURVED_R_PER_ALPHA: f64 = 0.014;
+pub const CURVED_JUMP_REF: f64 = 0.025;
+pub const CURVED_R_EXPONENT: f64 = 1.3;
+/// The range [`curved_r_per_alpha`] is held to: measured between 0.005 and 0.016.
+pub const CURVED_R_PER_ALPHA_MIN: f64 = 0.004;
+pub const CURVED_R_PER_ALPHA_MAX: f64 = 0.02;
 
 /// How mostly-curved a piecewise-flat shape is, from [`curved_share_off_creases`]: 0 to 1.
 pub fn curvedness(curved_share: f64) -> f64 {
     smoothstep((curved_share - CURVED_SHARE_LOW) / (CURVED_SHARE_HIGH - CURVED_SHARE_LOW))
 }
 
-/// α and r for a mostly curved CAD shape at curvedness `t`: α × [`CURVED_ALPHA_FACTOR`]^t, r
-/// moved (log scale) by `t` towards `min(r, CURVED_R_PER_ALPHA × α')`.
-pub fn curved_parameters(alpha: f64, r: f64, t: f64) -> (f64, f64) {
+/// r/α for the curved restart from [`mean_jump_off_creases`] `m` of the first pass's output:
+/// [`CURVED_R_PER_ALPHA`] · (m / [`CURVED_JUMP_REF`])^−[`CURVED_R_EXPONENT`], held between
+/// [`CURVED_R_PER_ALPHA_MIN`] and [`CURVED_R_PER_ALPHA_MAX`]. The mean jump is the side's turn
+/// per edge diluted by the flat area off the creases: a slender rod (64 vertices around) read
+/// 0.043–0.049, cylinders of 96 around 0.023–0.032, 160 around 0.013–0.017, a short disc with
+/// wide flat caps 0.010–0.014 (which takes the most smoothing).
+pub fn curved_r_per_alpha(mean_jump: f64) -> f64 {
+    let m = mean_jump.max(1e-6);
+    (CURVED_R_PER_ALPHA * (m / CURVED_JUMP_REF).powf(-CURVED_R_EXPONENT))
+        .clamp(CURVED_R_PER_ALPHA_MIN, CURVED_R_PER_ALPHA_MAX)
+}
+
+/// α and r for a mostly curved CAD shape at curvedness `t`, with `mean_jump` the first pass's
+/// [`mean_jump_off_creases`]: α × [`CURVED_ALPHA_FACTOR`]^t, r moved (log scale) by `t`
+/// towards `min(r, curved_r_per_alpha(mean_jump) × α')`.
+pub fn curved_parameters(alpha: f64, r: f64, t: f64, mean_jump: f64) -> (f64, f64) {
     let t = t.clamp(0.0, 1.0);
     let a = alpha * CURVED_ALPHA_FACTOR.powf(t);
-    let r_c = r.min(CURVED_R_PER_ALPHA * a);
+    let r_c = r.min(curved_r_per_alpha(mean_jump) * a);
     (a, (r.ln() * (1.0 - t) + r_c.ln() * t).exp())
 }
 
@@ -915,6 +938,19 @@ pub const CREASE_BAND_DEG: f64 = 20.0;
 /// crease faces and one ring around them) cubes and blocks read at most 1.7% and the part 7.5%
 /// or more. A curved patch's faces meet their neighbours at a few degrees and stay in.
 pub fn curved_share_off_creases(topo: &Topology, geometry: &Geometry) -> f64 {
+    let band = crease_band(topo, geometry);
+    let areas: Vec<f64> = geometry
+        .areas
+        .iter()
+        .zip(&band)
+        .map(|(&s, &c)| if c { 0.0 } else { s })
+        .collect();
+    curved_share(&areas, &geometry.normals)
+}
+
+/// The faces of the crease bands that [`curved_share_off_creases`] leaves out: those with a
+/// neighbour more than [`CREASE_BAND_DEG`] away, and one ring around them.
+fn crease_band(topo: &Topology, geometry: &Geometry) -> Vec<bool> {
     let limit = 2.0 * (CREASE_BAND_DEG.to_radians() / 2.0).sin();
     let mut crease = vec![false; topo.n_faces];
     let jumps = crate::operators::jump(topo, &geometry.normals);
@@ -934,13 +970,27 @@ pub fn curved_share_off_creases(topo: &Topology, geometry: &Geometry) -> f64 {
             band[b] = true;
         }
     }
-    let areas: Vec<f64> = geometry
-        .areas
-        .iter()
-        .zip(&band)
-        .map(|(&s, &c)| if c { 0.0 } else { s })
-        .collect();
-    curved_share(&areas, &geometry.normals)
+    band
+}
+
+/// The mean ‖[N]_e‖ over the edges whose two faces are both off the crease bands (as in
+/// [`curved_share_off_creases`]), read on a first pass's output: the turn per edge of its
+/// smooth curved parts, diluted by its flat ones (which read 0). 0 where no such edge exists.
+pub fn mean_jump_off_creases(topo: &Topology, geometry: &Geometry) -> f64 {
+    let band = crease_band(topo, geometry);
+    let jumps = crate::operators::jump(topo, &geometry.normals);
+    let (mut sum, mut count) = (0.0, 0usize);
+    for (e, j) in topo.jump_edges.iter().zip(&jumps) {
+        if !band[e.faces[0] as usize] && !band[e.faces[1] as usize] {
+            sum += norm(*j);
+            count += 1;
+        }
+    }
+    if count == 0 {
+        0.0
+    } else {
+        sum / count as f64
+    }
 }
 
 /// α and r for a shape made of planes only: nothing smooth to keep from staircasing, so the

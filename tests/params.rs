@@ -297,6 +297,70 @@ fn a_mostly_curved_cad_shape_is_smoothed_harder() {
 }
 
 #[test]
+fn the_curved_restarts_r_falls_as_the_side_turns_faster() {
+    use tvdenoise::operators::Geometry;
+    // Off the crease bands, a clean capped cylinder's edges turn by 2π/n across the side (and
+    // not at all along it or on the caps): the mean falls with more vertices around.
+    let jump = |mesh: &Mesh| {
+        let p = Problem::new(mesh, "cylinder").expect("problem");
+        let g = Geometry::new(&p.topology, &p.positions, &p.faces);
+        params::mean_jump_off_creases(&p.topology, &g)
+    };
+    let (j64, j96, j160) = (
+        jump(&generate::cylinder(64, 20, 1.0, 2.0)),
+        jump(&generate::cylinder(96, 30, 1.0, 2.0)),
+        jump(&generate::cylinder(160, 50, 1.0, 2.0)),
+    );
+    assert!(j64 > 1.3 * j96 && j96 > 1.3 * j160, "{j64} {j96} {j160}");
+    assert!(j64 < std::f64::consts::TAU / 64.0, "{j64}");
+    // A shape of planes turns nowhere off its creases.
+    assert!(jump(&generate::cube(12)) < 1e-9);
+    // r/α falls with the turn, within its clamp; α is the CAD one times the factor.
+    let q = |m: f64| params::curved_r_per_alpha(m);
+    assert!(
+        q(j64) < q(j96) && q(j96) <= q(j160),
+        "{} {} {}",
+        q(j64),
+        q(j96),
+        q(j160)
+    );
+    assert_eq!(q(10.0), params::CURVED_R_PER_ALPHA_MIN);
+    assert_eq!(q(0.0), params::CURVED_R_PER_ALPHA_MAX);
+    let (a, r) = params::curved_parameters(200.0, 1.0, 1.0, params::CURVED_JUMP_REF);
+    assert!((a - 200.0 * params::CURVED_ALPHA_FACTOR).abs() < 1e-9);
+    assert!((r - params::CURVED_R_PER_ALPHA * a).abs() < 1e-9);
+    // At curvedness 0 nothing changes.
+    assert_eq!(
+        params::curved_parameters(200.0, 1.0, 0.0, 0.05),
+        (200.0, 1.0)
+    );
+}
+
+#[test]
+fn a_slender_cylinder_is_smoothed_short_of_facets() {
+    use tvdenoise::denoise::{run, DenoiseOptions};
+    // A rod (48 vertices around, 4.6k faces) under σ = 0.3: its side turns by 0.13 per edge,
+    // and the r/α that suits a wider cylinder (0.012) cuts it into facets.
+    let clean = generate::cylinder(48, 40, 0.5, 3.0);
+    let input = noisy(&clean, 0.3, NoiseMode::Normal, 703);
+    let problem = Problem::new(&input, "rod").expect("problem");
+    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    assert!(default.report.curved_restart, "{:?}", default.report);
+    let q = default.report.r / default.report.alpha;
+    assert!(q < 0.008, "r/α {q}");
+    let faceted = DenoiseOptions {
+        alpha: Some(default.report.alpha),
+        r: Some(0.012 * default.report.alpha),
+        ..Default::default()
+    };
+    let faceted = run(&problem, &faceted, None, &mut |_| {}).expect("run");
+    let err = |d| msae_deg(d, &input, &clean);
+    let (rule, fixed) = (err(default), err(faceted));
+    eprintln!("rod σ = 0.3: r/α {q:.4} {rule:.3}°, r/α 0.012 {fixed:.3}°");
+    assert!(rule < 0.8 * fixed, "{rule:.3}° vs {fixed:.3}°");
+}
+
+#[test]
 fn height_noise_reads_the_normal_displacement_in_every_mode() {
     let cube = generate::cube(24);
     let level = |sigma: f64, mode: NoiseMode| estimate(&noisy(&cube, sigma, mode, 9)).height_noise;

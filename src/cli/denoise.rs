@@ -252,7 +252,10 @@ fn print_summary(s: &Summary) {
                     r.eps, r.output_passes
                 )
             } else if r.curved_restart {
-                ": mostly curved, so the first pass was run again with the heavier smoothing above".to_string()
+                format!(
+                    ": mostly curved (a mean jump of {:.4} per edge off the creases), so the first pass was run again with the heavier smoothing above",
+                    r.curved_jump.unwrap_or(0.0)
+                )
             } else {
                 String::new()
             }
