@@ -938,7 +938,7 @@ pub const CREASE_BAND_DEG: f64 = 20.0;
 /// crease faces and one ring around them) cubes and blocks read at most 1.7% and the part 7.5%
 /// or more. A curved patch's faces meet their neighbours at a few degrees and stay in.
 pub fn curved_share_off_creases(topo: &Topology, geometry: &Geometry) -> f64 {
-    let band = crease_band(topo, geometry);
+    let band = crease_band(topo, &crate::operators::jump(topo, &geometry.normals));
     let areas: Vec<f64> = geometry
         .areas
         .iter()
@@ -949,12 +949,12 @@ pub fn curved_share_off_creases(topo: &Topology, geometry: &Geometry) -> f64 {
 }
 
 /// The faces of the crease bands that [`curved_share_off_creases`] leaves out: those with a
-/// neighbour more than [`CREASE_BAND_DEG`] away, and one ring around them.
-fn crease_band(topo: &Topology, geometry: &Geometry) -> Vec<bool> {
+/// neighbour more than [`CREASE_BAND_DEG`] away, and one ring around them (`jumps`: the
+/// normals' jumps, edge by edge).
+fn crease_band(topo: &Topology, jumps: &[V3]) -> Vec<bool> {
     let limit = 2.0 * (CREASE_BAND_DEG.to_radians() / 2.0).sin();
     let mut crease = vec![false; topo.n_faces];
-    let jumps = crate::operators::jump(topo, &geometry.normals);
-    for (e, j) in topo.jump_edges.iter().zip(&jumps) {
+    for (e, j) in topo.jump_edges.iter().zip(jumps) {
         let (a, b) = (e.faces[0] as usize, e.faces[1] as usize);
         if norm(*j) > limit {
             crease[a] = true;
@@ -977,8 +977,8 @@ fn crease_band(topo: &Topology, geometry: &Geometry) -> Vec<bool> {
 /// [`curved_share_off_creases`]), read on a first pass's output: the turn per edge of its
 /// smooth curved parts, diluted by its flat ones (which read 0). 0 where no such edge exists.
 pub fn mean_jump_off_creases(topo: &Topology, geometry: &Geometry) -> f64 {
-    let band = crease_band(topo, geometry);
     let jumps = crate::operators::jump(topo, &geometry.normals);
+    let band = crease_band(topo, &jumps);
     let (mut sum, mut count) = (0.0, 0usize);
     for (e, j) in topo.jump_edges.iter().zip(&jumps) {
         if !band[e.faces[0] as usize] && !band[e.faces[1] as usize] {
