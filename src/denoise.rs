@@ -558,11 +558,9 @@ pub fn run(
             let t = crate::params::curvedness(share) * e.flatness;
             // The restart to try, if any: its α and r, and whether it is the curved one.
             let candidate = if e.flatness >= 0.5 && t > 0.0 {
-                {
-                    let m = crate::params::mean_jump_off_creases(&problem.topology, &geometry);
-                    report.curved_jump = Some(m);
-                    Some((crate::params::curved_parameters(alpha, r, t, m), true))
-                }
+                let m = crate::params::mean_jump_off_creases(&problem.topology, &geometry);
+                report.curved_jump = Some(m);
+                Some((crate::params::curved_parameters(alpha, r, t, m), true))
             } else if e.flatness < 1.0 && e.plainness < 1.0 {
                 // A smooth surface without detail whose curvature varies (an ellipsoid, a coarse
                 // torus) reads as detailed at low noise, where the input's erosion cannot tell

@@ -298,13 +298,11 @@ fn a_mostly_curved_cad_shape_is_smoothed_harder() {
 
 #[test]
 fn the_curved_restarts_r_falls_as_the_side_turns_faster() {
-    use tvdenoise::operators::Geometry;
     // Off the crease bands, a clean capped cylinder's edges turn by 2π/n across the side (and
     // not at all along it or on the caps): the mean falls with more vertices around.
     let jump = |mesh: &Mesh| {
         let p = Problem::new(mesh, "cylinder").expect("problem");
-        let g = Geometry::new(&p.topology, &p.positions, &p.faces);
-        params::mean_jump_off_creases(&p.topology, &g)
+        params::mean_jump_off_creases(&p.topology, &p.geometry)
     };
     let (j64, j96, j160) = (
         jump(&generate::cylinder(64, 20, 1.0, 2.0)),
