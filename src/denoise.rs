@@ -379,6 +379,12 @@ pub struct DenoiseReport {
     /// of the restarted one, and the target ([`crate::params::DISCREPANCY_FACTOR`] × height
     /// noise); the restart is kept where the restarted one is the nearer and not over 1.1×.
     pub displacements: Option<[f64; 3]>,
+    /// Where the curved restart was tried: the edges over [`crate::params::CREASE_BAND_DEG`]
+    /// on the first output and on the (last) restarted one.
+    pub crease_edges: Option<[usize; 2]>,
+    /// Whether the curved restart added creases (facets) and was tried once more at
+    /// [`crate::params::CURVED_RETRY_R_FACTOR`] × its r.
+    pub curved_retry: bool,
     /// Whether α / r came from the estimate (true) or the user (false).
     pub alpha_estimated: bool,
     pub r_estimated: bool,
@@ -584,27 +590,35 @@ pub fn run(
             } else {
                 None
             };
-            if let Some((restart_params, curved)) = candidate {
+            if let Some((mut restart_params, curved)) = candidate {
                 // Bumps at the noise's scale read plain too, and a cylinder's smoothing could
                 // take away what is not curved: the check keeps the restarted output only where
                 // it did not take anything of the shape away.
-                let restarted = restart(
-                    problem,
-                    restart_params,
-                    &opts_out,
-                    device,
-                    progress,
-                    &mut report,
-                    &positions,
-                )?;
-                if let Some(out) = restarted {
+                let first = Candidate {
+                    params: restart_params,
+                    curved,
+                    positions: &positions,
+                };
+                let mut outcome =
+                    restart(problem, &first, &opts_out, device, progress, &mut report)?;
+                if matches!(outcome, Restarted::Rejected { faceted: true }) {
+                    // Past the facet cliff: once more, well below it.
+                    restart_params.1 *= crate::params::CURVED_RETRY_R_FACTOR;
+                    report.curved_retry = true;
+                    let again = Candidate {
+                        params: restart_params,
+                        ..first
+                    };
+                    outcome = restart(problem, &again, &opts_out, device, progress, &mut report)?;
+                }
+                if let Restarted::Kept(n, p) = outcome {
                     (alpha, r) = restart_params;
                     if curved {
                         report.curved_restart = true;
                     } else {
                         report.plain_restart = true;
                     }
-                    (normals, positions) = out;
+                    (normals, positions) = (n, p);
                 }
             }
             if e.tangential_noise() {
@@ -657,31 +671,64 @@ pub fn run(
     })
 }
 
-/// Runs the first pass again from the input at `(alpha, r)` and keeps it where [`discrepancy`]
-/// prefers it to the first output (at `first` positions): the restarted normals and positions,
-/// with the report's α, r and convergence theirs, or `None` with the report's convergence
-/// left as the first pass had it (its counts and times include the discarded run either way).
+/// A restart to try: its α and r, whether it is the curved one, and the first output's
+/// positions (normalised frame) it is judged against.
+#[derive(Clone, Copy)]
+struct Candidate<'a> {
+    params: (f64, f64),
+    curved: bool,
+    positions: &'a [V3],
+}
+
+/// What [`restart`] gave.
+enum Restarted {
+    /// The restarted output is kept: its filtered normals and positions.
+    Kept(Vec<V3>, Vec<V3>),
+    /// The first output stays; `faceted` where a curved restart was turned down for the
+    /// creases it added.
+    Rejected { faceted: bool },
+}
+
+/// Runs the first pass again from the input at the candidate's α and r and keeps it where
+/// [`discrepancy`] prefers it to the first output and, for the curved restart, where it has no
+/// more edges over [`crate::params::CREASE_BAND_DEG`] than the first output (more means the
+/// side was cut into facets): [`Restarted::Kept`] with the report's α, r and convergence
+/// theirs, or [`Restarted::Rejected`] with the report's convergence left as the first pass had
+/// it (its counts and times include the discarded run either way).
 fn restart(
     problem: &Problem,
-    (alpha, r): (f64, f64),
+    candidate: &Candidate,
     opts: &DenoiseOptions,
     device: Option<&crate::gpu::GpuContext>,
     progress: &mut dyn FnMut(usize),
     report: &mut DenoiseReport,
-    first: &[V3],
-) -> Result<Option<(Vec<V3>, Vec<V3>)>> {
+) -> Result<Restarted> {
+    let (alpha, r) = candidate.params;
+    let first = candidate.positions;
     let converged = report.converged;
     report.converged = true;
     let (normals, positions) = run_pass(problem, alpha, r, opts, device, progress, report)?;
-    let (d, keep) = discrepancy(problem, first, &positions);
+    let (d, mut keep) = discrepancy(problem, first, &positions);
+    let mut faceted = false;
     report.displacements = Some(d);
+    if candidate.curved {
+        // A side cut into facets has creases the first output did not.
+        let creases = |q: &[V3]| {
+            let g = Geometry::new(&problem.topology, q, &problem.faces);
+            crate::params::crease_edges(&problem.topology, &g)
+        };
+        let c = [creases(first), creases(&positions)];
+        report.crease_edges = Some(c);
+        faceted = c[1] > c[0];
+        keep &= !faceted;
+    }
     if keep {
         report.alpha = alpha;
         report.r = r;
-        Ok(Some((normals, positions)))
+        Ok(Restarted::Kept(normals, positions))
     } else {
         report.converged = converged;
-        Ok(None)
+        Ok(Restarted::Rejected { faceted })
     }
 }
 

@@ -945,7 +945,7 @@ pub fn curved_share_off_creases(topo: &Topology, geometry: &Geometry) -> f64 {
         .zip(&band)
         .map(|(&s, &c)| if c { 0.0 } else { s })
         .collect();
-    curved_share(&areas, &geometry.normals)
+    curved_share_in(Some(topo), &areas, &geometry.normals)
 }
 
 /// The faces of the crease bands that [`curved_share_off_creases`] leaves out: those with a
@@ -971,6 +971,40 @@ fn crease_band(topo: &Topology, jumps: &[V3]) -> Vec<bool> {
         }
     }
     band
+}
+
+/// r of the curved restart's second try, as a factor on the first's, where the first cut the
+/// side into facets (its output had more edges over [`CREASE_BAND_DEG`] than the first pass's:
+/// [`crease_edges`]). The facet cliff of [`CURVED_R_PER_ALPHA`] moves with the noise and the
+/// shape: on 36 inputs of capped cylinders and rods (48–160 vertices around, σ = 0.1–0.3) the
+/// rule's r crossed it on three (σ = 0.3: 6.1–8.1° against oracles of 0.67–0.80°). Well below
+/// it the side stays smooth: factors 0.2 / 0.3 / 0.4 / 0.5 gave a geometric mean of 1.255 /
+/// 1.219 / 1.233 / 1.284 × the oracle's error over the 36.
+pub const CURVED_RETRY_R_FACTOR: f64 = 0.3;
+
+/// The share of the edge ends of the faces `on_plane` that lead to a counted face (positive
+/// area) not on it: about 1/w for a region w faces wide.
+fn strip_fraction(topo: &Topology, areas: &[f64], on_plane: &[bool]) -> f64 {
+    let (mut out, mut inside) = (0usize, 0usize);
+    for e in &topo.jump_edges {
+        let (a, b) = (e.faces[0] as usize, e.faces[1] as usize);
+        match (on_plane[a], on_plane[b]) {
+            (true, true) => inside += 2,
+            (true, false) if areas[b] > 0.0 => out += 1,
+            (false, true) if areas[a] > 0.0 => out += 1,
+            _ => {}
+        }
+    }
+    out as f64 / (out + inside).max(1) as f64
+}
+
+/// The edges whose faces' normals are more than [`CREASE_BAND_DEG`] apart.
+pub fn crease_edges(topo: &Topology, geometry: &Geometry) -> usize {
+    let limit = 2.0 * (CREASE_BAND_DEG.to_radians() / 2.0).sin();
+    crate::operators::jump(topo, &geometry.normals)
+        .iter()
+        .filter(|j| norm(**j) > limit)
+        .count()
 }
 
 /// The mean ‖[N]_e‖ over the edges whose two faces are both off the crease bands (as in
@@ -1074,6 +1108,18 @@ pub const PLANE_ANGLE_DEG: f64 = 5.0;
 /// sixth or more of the area each). A shape of many small planes reads as curved and keeps
 /// the CAD branch, the safe side.
 pub const PLANE_MIN_SHARE: f64 = 0.02;
+/// A direction whose faces have more than this share (15%) of their edges on other counted
+/// faces is a strip, not a plane ([`curved_share_off_creases`]). A cylinder's side is made of
+/// flat columns one quad wide: at 64 vertices around two neighbouring columns, 5.6° apart,
+/// fall within one 5° direction and hold 3% of a rod's area, so before this test a 13k-face
+/// rod read 0.37–0.41 curved and kept the CAD branch (3.2× / 2.6× the oracle's error at
+/// σ = 0.1 / 0.3). One column has a third of its edges on its neighbours, two a sixth.
+/// Measured on first-pass outputs: those strips 0.11–0.34 (cylinders and rods, 48–160
+/// around); the planes of fandisk 0–0.16, of the generated part 0–0.21, of cubes and blocks
+/// 0–0.09. At 0.15 the rods read 0.85–0.93 curved; where a CAD plane reads as a strip the
+/// share grows by up to 0.09 (fandisk 0.26–0.37, parts 0.11–0.26, cubes and blocks under
+/// 0.023), and none of the 152 other inputs of README "Parameters" crosses a threshold.
+pub const PLANE_STRIP_MAX: f64 = 0.15;
 /// At most this many planes are looked for.
 pub const PLANE_MAX_COUNT: usize = 32;
 
@@ -1086,6 +1132,14 @@ pub const PLANE_MAX_COUNT: usize = 32;
 /// a curved patch ≈ its curved share, an organic shape ≈ 1. Parallel planes count as one
 /// direction, which is what the shrinkage sees too.
 pub fn curved_share(areas: &[f64], n: &[V3]) -> f64 {
+    curved_share_in(None, areas, n)
+}
+
+/// [`curved_share`], and with `topo` the strips left out of the planes: a direction whose
+/// faces have more than [`PLANE_STRIP_MAX`] of their edges on other counted faces (a zero
+/// area is not counted) is no plane but a strip of a curved surface; its faces stay out of
+/// later directions and count as curved.
+fn curved_share_in(topo: Option<&Topology>, areas: &[f64], n: &[V3]) -> f64 {
     let total: f64 = areas.iter().filter(|a| **a > 0.0).sum();
     if total <= 0.0 {
         return 1.0;
@@ -1144,13 +1198,17 @@ pub fn curved_share(areas: &[f64], n: &[V3]) -> f64 {
             d = mean_near(&free, d, cos_refine);
         }
         let mut share = 0.0;
-        for ((&a, v), f) in areas.iter().zip(n).zip(free.iter_mut()) {
+        let mut on_plane = vec![false; areas.len()];
+        for (((&a, v), f), p) in areas.iter().zip(n).zip(free.iter_mut()).zip(&mut on_plane) {
             if *f && dot(*v, d) >= cos_in {
                 *f = false;
+                *p = true;
                 share += a;
             }
         }
-        planar += share;
+        if !topo.is_some_and(|t| strip_fraction(t, areas, &on_plane) > PLANE_STRIP_MAX) {
+            planar += share;
+        }
         if share < PLANE_MIN_SHARE * total {
             break;
         }

@@ -359,6 +359,63 @@ fn a_slender_cylinder_is_smoothed_short_of_facets() {
 }
 
 #[test]
+fn a_rods_flat_columns_are_strips_not_planes() {
+    use tvdenoise::denoise::{run, DenoiseOptions};
+    // A rod of 64 vertices around (12.8k faces) under σ = 0.3: on the first pass's output two
+    // neighbouring columns of its side, 5.6° apart, fall within one plane direction and hold
+    // 3% of the area. Counted as planes, they made the rod read 0.40 curved and kept the CAD
+    // branch; as strips (a sixth of their edges or more on other faces) it reads curved.
+    let clean = generate::cylinder(64, 90, 0.5, 4.0);
+    let input = noisy(&clean, 0.3, NoiseMode::Normal, 7);
+    let problem = Problem::new(&input, "rod").expect("problem");
+    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let share = default.report.curved_share.expect("curved share");
+    assert!(share > 0.8, "curved share {share}");
+    assert!(default.report.curved_restart, "{:?}", default.report);
+    let cad = DenoiseOptions {
+        alpha: Some(problem.estimate.alpha),
+        r: Some(problem.estimate.r),
+        ..Default::default()
+    };
+    let cad = run(&problem, &cad, None, &mut |_| {}).expect("run");
+    let err = |d| msae_deg(d, &input, &clean);
+    let (rule, fixed) = (err(default), err(cad));
+    eprintln!(
+        "rod σ = 0.3: curved share {share:.3}, {rule:.3}° against the CAD parameters' {fixed:.3}°"
+    );
+    assert!(rule < 0.6 * fixed, "{rule:.3}° vs {fixed:.3}°");
+}
+
+#[test]
+fn a_curved_restart_that_cuts_facets_is_tried_again_lower() {
+    use tvdenoise::denoise::{run, DenoiseOptions};
+    // A rod of 56 vertices around (12.2k faces) under σ = 0.3: the rule's r/α for its turn per
+    // edge is past the facet cliff here. The faceted output has more creases than the first
+    // pass's; the second try at a third of the r keeps the side smooth.
+    let clean = generate::cylinder(56, 100, 0.4, 4.0);
+    let input = noisy(&clean, 0.3, NoiseMode::Normal, 7);
+    let problem = Problem::new(&input, "rod").expect("problem");
+    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let report = &default.report;
+    assert!(report.curved_retry && report.curved_restart, "{report:?}");
+    let [first, kept] = report.crease_edges.expect("crease edges");
+    assert!(
+        kept <= first,
+        "{kept} creases against the first output's {first}"
+    );
+    let faceted = DenoiseOptions {
+        alpha: Some(report.alpha),
+        r: Some(report.r / params::CURVED_RETRY_R_FACTOR),
+        ..Default::default()
+    };
+    let faceted = run(&problem, &faceted, None, &mut |_| {}).expect("run");
+    let err = |d| msae_deg(d, &input, &clean);
+    let (retried, cut) = (err(default), err(faceted));
+    eprintln!("rod σ = 0.3: second try {retried:.3}°, the first try's r {cut:.3}°");
+    assert!(retried < 0.4 * cut, "{retried:.3}° vs {cut:.3}°");
+}
+
+#[test]
 fn height_noise_reads_the_normal_displacement_in_every_mode() {
     let cube = generate::cube(24);
     let level = |sigma: f64, mode: NoiseMode| estimate(&noisy(&cube, sigma, mode, 9)).height_noise;

@@ -253,8 +253,19 @@ fn print_summary(s: &Summary) {
                 )
             } else if r.curved_restart {
                 format!(
-                    ": mostly curved (a mean jump of {:.4} per edge off the creases), so the first pass was run again with the heavier smoothing above",
-                    r.curved_jump.unwrap_or(0.0)
+                    ": mostly curved (a mean jump of {:.4} per edge off the creases), so the first pass was run again with the heavier smoothing above{}",
+                    r.curved_jump.unwrap_or(0.0),
+                    if r.curved_retry {
+                        " (a second time at a lower r: the first try cut the side into facets)"
+                    } else {
+                        ""
+                    }
+                )
+            } else if let Some([first, restarted]) = r.crease_edges {
+                format!(
+                    ": mostly curved, but the heavier smoothing was not kept: it cut the side into facets or moved the surface further than the noise did (edges over {:.0} deg: {first} on the first output, {restarted} on the smoothed one{})",
+                    tvdenoise::params::CREASE_BAND_DEG,
+                    if r.curved_retry { ", second try" } else { "" }
                 )
             } else {
                 String::new()
