@@ -690,9 +690,10 @@ enum Restarted {
 }
 
 /// Runs the first pass again from the input at the candidate's α and r and keeps it where
-/// [`discrepancy`] prefers it to the first output and, for the curved restart, where it has no
-/// more edges over [`crate::params::CREASE_BAND_DEG`] than the first output (more means the
-/// side was cut into facets): [`Restarted::Kept`] with the report's α, r and convergence
+/// [`discrepancy`] prefers it to the first output (for the curved restart under impulsive noise
+/// that check is skipped) and, for the curved restart, where it has at most
+/// [`crate::params::CURVED_FACET_CREASE_FACTOR`] times the first output's edges over
+/// [`crate::params::CREASE_BAND_DEG`] (more means the side was cut into facets): [`Restarted::Kept`] with the report's α, r and convergence
 /// theirs, or [`Restarted::Rejected`] with the report's convergence left as the first pass had
 /// it (its counts and times include the discarded run either way).
 fn restart(
@@ -712,14 +713,20 @@ fn restart(
     let mut faceted = false;
     report.displacements = Some(d);
     if candidate.curved {
-        // A side cut into facets has creases the first output did not.
+        // A side cut into facets has many more creases than the first output.
         let creases = |q: &[V3]| {
             let g = Geometry::new(&problem.topology, q, &problem.faces);
             crate::params::crease_edges(&problem.topology, &g)
         };
         let c = [creases(first), creases(&positions)];
         report.crease_edges = Some(c);
-        faceted = c[1] > c[0];
+        faceted = c[1] as f64 > crate::params::CURVED_FACET_CREASE_FACTOR * c[0] as f64;
+        // Under impulsive noise most vertices did not move, and the displacement a smoothing
+        // may make is not the median noise's: the facet check alone decides (on capped
+        // cylinders the discrepancy check turned down restarts that halved the error).
+        if problem.estimate.impulsive {
+            keep = true;
+        }
         keep &= !faceted;
     }
     if keep {

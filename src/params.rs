@@ -974,8 +974,8 @@ fn crease_band(topo: &Topology, jumps: &[V3]) -> Vec<bool> {
 }
 
 /// r of the curved restart's second try, as a factor on the first's, where the first cut the
-/// side into facets (its output had more edges over [`CREASE_BAND_DEG`] than the first pass's:
-/// [`crease_edges`]). The facet cliff of [`CURVED_R_PER_ALPHA`] moves with the noise and the
+/// side into facets (its output had over [`CURVED_FACET_CREASE_FACTOR`] times the first pass's
+/// edges over [`CREASE_BAND_DEG`]: [`crease_edges`]). The facet cliff of [`CURVED_R_PER_ALPHA`] moves with the noise and the
 /// shape: on 36 inputs of capped cylinders and rods (48–160 vertices around, σ = 0.1–0.3) the
 /// rule's r crossed it on three (σ = 0.3: 6.1–8.1° against oracles of 0.67–0.80°). Well below
 /// it the side stays smooth: factors 0.2 / 0.3 / 0.4 / 0.5 gave a geometric mean of 1.255 /
@@ -997,6 +997,13 @@ fn strip_fraction(topo: &Topology, areas: &[f64], on_plane: &[bool]) -> f64 {
     }
     out as f64 / (out + inside).max(1) as f64
 }
+
+/// A curved restart whose output has more than this many times the first output's
+/// [`crease_edges`] has cut the side into facets. Measured on the 45 cylinder and rod inputs
+/// of README "Parameters": the faceted outputs had 1.7–2.6× the first output's, smooth ones
+/// under isotropic noise up to 1.17× (turned down at a factor of 1: c128x80 and c96x120
+/// σ = 0.2 1.17× / 1.07× their oracle's error → 1.28× / 1.16×).
+pub const CURVED_FACET_CREASE_FACTOR: f64 = 1.4;
 
 /// The edges whose faces' normals are more than [`CREASE_BAND_DEG`] apart.
 pub fn crease_edges(topo: &Topology, geometry: &Geometry) -> usize {

@@ -416,6 +416,30 @@ fn a_curved_restart_that_cuts_facets_is_tried_again_lower() {
 }
 
 #[test]
+fn under_impulsive_noise_the_curved_restart_is_judged_by_its_facets_alone() {
+    use tvdenoise::denoise::{run, DenoiseOptions};
+    // The rod of the strip test under impulsive noise (10% of the vertices, σ = 0.5): most
+    // vertices did not move, so the median height noise is no measure of how far the smoothing
+    // may move the surface, and the discrepancy check turned the restart down.
+    let clean = generate::cylinder(64, 90, 0.5, 4.0);
+    let input = noisy(&clean, 0.5, NoiseMode::Impulsive, 23);
+    let problem = Problem::new(&input, "rod").expect("problem");
+    assert!(problem.estimate.impulsive);
+    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    assert!(default.report.curved_restart, "{:?}", default.report);
+    let cad = DenoiseOptions {
+        alpha: Some(problem.estimate.alpha),
+        r: Some(problem.estimate.r),
+        ..Default::default()
+    };
+    let cad = run(&problem, &cad, None, &mut |_| {}).expect("run");
+    let err = |d| msae_deg(d, &input, &clean);
+    let (curved, fixed) = (err(default), err(cad));
+    eprintln!("rod, impulsive: curved restart {curved:.3}°, the CAD parameters {fixed:.3}°");
+    assert!(curved < 0.6 * fixed, "{curved:.3}° vs {fixed:.3}°");
+}
+
+#[test]
 fn height_noise_reads_the_normal_displacement_in_every_mode() {
     let cube = generate::cube(24);
     let level = |sigma: f64, mode: NoiseMode| estimate(&noisy(&cube, sigma, mode, 9)).height_noise;
