@@ -385,6 +385,9 @@ pub struct DenoiseReport {
     /// Whether the curved restart added creases (facets) and was tried once more at
     /// [`crate::params::CURVED_RETRY_R_FACTOR`] × its r.
     pub curved_retry: bool,
+    /// Whether the curved restart was tried on a shape the input read as smooth, for the
+    /// planes of its first output ([`crate::params::planes_on_smooth`]).
+    pub smooth_with_planes: bool,
     /// Whether α / r came from the estimate (true) or the user (false).
     pub alpha_estimated: bool,
     pub r_estimated: bool,
@@ -563,10 +566,31 @@ pub fn run(
             // (Only where the CAD branch leads: smooth shapes are all curved.)
             let t = crate::params::curvedness(share) * e.flatness;
             // The restart to try, if any: its α and r, and whether it is the curved one.
+            // A shape the input read as smooth whose first output has planes (a sphere cut
+            // flat) is a curved CAD shape: the same heavier-than-CAD smoothing, from the CAD α.
+            let planes = crate::params::planes_on_smooth(share);
             let candidate = if e.flatness >= 0.5 && t > 0.0 {
                 let m = crate::params::mean_jump_off_creases(&problem.topology, &geometry);
                 report.curved_jump = Some(m);
-                Some((crate::params::curved_parameters(alpha, r, t, m), true))
+                Some((
+                    crate::params::curved_parameters(alpha, r, t, m),
+                    RestartKind::Curved,
+                ))
+            } else if e.flatness < 0.5 && planes > 0.0 {
+                let m = crate::params::mean_jump_off_creases(&problem.topology, &geometry);
+                report.curved_jump = Some(m);
+                let cad = crate::params::ShapeClass {
+                    flatness: 1.0,
+                    ..e.shape()
+                };
+                let (a_cad, r_cad) = crate::params::default_parameters(e.x, cad);
+                let (a_c, r_c) = crate::params::curved_parameters(a_cad, r_cad, 1.0, m);
+                let mix = |u: f64, v: f64| (u.ln() * (1.0 - planes) + v.ln() * planes).exp();
+                report.smooth_with_planes = true;
+                Some((
+                    (mix(alpha, a_c), mix(r, r_c)),
+                    RestartKind::SmoothWithPlanes,
+                ))
             } else if e.flatness < 1.0 && e.plainness < 1.0 {
                 // A smooth surface without detail whose curvature varies (an ellipsoid, a coarse
                 // torus) reads as detailed at low noise, where the input's erosion cannot tell
@@ -585,18 +609,21 @@ pub fn run(
                         plainness: p,
                         ..e.shape()
                     };
-                    (crate::params::default_parameters(e.x, shape), false)
+                    (
+                        crate::params::default_parameters(e.x, shape),
+                        RestartKind::Plain,
+                    )
                 })
             } else {
                 None
             };
-            if let Some((mut restart_params, curved)) = candidate {
+            if let Some((mut restart_params, kind)) = candidate {
                 // Bumps at the noise's scale read plain too, and a cylinder's smoothing could
                 // take away what is not curved: the check keeps the restarted output only where
                 // it did not take anything of the shape away.
                 let first = Candidate {
                     params: restart_params,
-                    curved,
+                    kind,
                     positions: &positions,
                 };
                 let mut outcome =
@@ -613,10 +640,10 @@ pub fn run(
                 }
                 if let Restarted::Kept(n, p) = outcome {
                     (alpha, r) = restart_params;
-                    if curved {
-                        report.curved_restart = true;
-                    } else {
+                    if kind == RestartKind::Plain {
                         report.plain_restart = true;
+                    } else {
+                        report.curved_restart = true;
                     }
                     (normals, positions) = (n, p);
                 }
@@ -676,8 +703,24 @@ pub fn run(
 #[derive(Clone, Copy)]
 struct Candidate<'a> {
     params: (f64, f64),
-    curved: bool,
+    kind: RestartKind,
     positions: &'a [V3],
+}
+
+/// Which restart a [`Candidate`] is.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum RestartKind {
+    /// A smooth shape's, with the plainness of its first output.
+    Plain,
+    /// A mostly curved CAD shape's ([`crate::params::curved_parameters`]).
+    Curved,
+    /// A shape read as smooth whose first output has planes: the curved parameters from the
+    /// CAD α. Its first output is the smooth branch's, smoothed harder than the restart and
+    /// with its rims rounded off, so the discrepancy check only bounds how far the restarted
+    /// output moved, and there is no facet check (any sharp rim would read as new creases:
+    /// on a sphere cut by four planes it sent every input to the retry, 1.12–1.20× the
+    /// oracle's error without it, 1.46–1.49× with it).
+    SmoothWithPlanes,
 }
 
 /// What [`restart`] gave.
@@ -691,7 +734,8 @@ enum Restarted {
 
 /// Runs the first pass again from the input at the candidate's α and r and keeps it where
 /// [`discrepancy`] prefers it to the first output (for the curved restart under impulsive noise
-/// that check is skipped) and, for the curved restart, where it has at most
+/// that check is skipped; for [`RestartKind::SmoothWithPlanes`] only its bound on the
+/// displacement counts) and, for the curved restart, where it has at most
 /// [`crate::params::CURVED_FACET_CREASE_FACTOR`] times the first output's edges over
 /// [`crate::params::CREASE_BAND_DEG`] (more means the side was cut into facets): [`Restarted::Kept`] with the report's α, r and convergence
 /// theirs, or [`Restarted::Rejected`] with the report's convergence left as the first pass had
@@ -712,7 +756,10 @@ fn restart(
     let (d, mut keep) = discrepancy(problem, first, &positions);
     let mut faceted = false;
     report.displacements = Some(d);
-    if candidate.curved {
+    if candidate.kind == RestartKind::SmoothWithPlanes {
+        keep = d[1] <= crate::params::PLAIN_DISPLACEMENT_MAX * d[2];
+    }
+    if candidate.kind == RestartKind::Curved {
         // A side cut into facets has many more creases than the first output.
         let creases = |q: &[V3]| {
             let g = Geometry::new(&problem.topology, q, &problem.faces);

@@ -890,6 +890,23 @@ pub const CURVED_R_EXPONENT: f64 = 1.3;
 pub const CURVED_R_PER_ALPHA_MIN: f64 = 0.004;
 pub const CURVED_R_PER_ALPHA_MAX: f64 = 0.02;
 
+/// [`curved_share_off_creases`] of a first pass's output below which a shape the input read as
+/// smooth has planes (fully below [`SMOOTH_PLANES_SHARE_LOW`]): a sphere cut flat. Measured:
+/// the 82 smooth inputs of README "Parameters" (bunny, igea, spheres, tori, bumpy spheres, an
+/// ellipsoid) 0.944 at the least (bunny, whose base is flat); spheres cut by two or four
+/// planes that the input reads as smooth 0.65–0.83.
+pub const SMOOTH_PLANES_SHARE_LOW: f64 = 0.85;
+pub const SMOOTH_PLANES_SHARE_HIGH: f64 = 0.90;
+
+/// How much of a shape read as smooth is on planes, from [`curved_share_off_creases`]: 1 at
+/// [`SMOOTH_PLANES_SHARE_LOW`] and below, 0 from [`SMOOTH_PLANES_SHARE_HIGH`].
+pub fn planes_on_smooth(curved_share: f64) -> f64 {
+    1.0 - smoothstep(
+        (curved_share - SMOOTH_PLANES_SHARE_LOW)
+            / (SMOOTH_PLANES_SHARE_HIGH - SMOOTH_PLANES_SHARE_LOW),
+    )
+}
+
 /// How mostly-curved a piecewise-flat shape is, from [`curved_share_off_creases`]: 0 to 1.
 pub fn curvedness(curved_share: f64) -> f64 {
     smoothstep((curved_share - CURVED_SHARE_LOW) / (CURVED_SHARE_HIGH - CURVED_SHARE_LOW))

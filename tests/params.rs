@@ -440,6 +440,45 @@ fn under_impulsive_noise_the_curved_restart_is_judged_by_its_facets_alone() {
 }
 
 #[test]
+fn a_sphere_cut_flat_is_smoothed_as_a_curved_cad_shape() {
+    use tvdenoise::denoise::{run, DenoiseOptions};
+    // A sphere (19k faces) cut by the planes z = ±0.7: two flat caps, a quarter of the area,
+    // behind sharp rims. The input's statistics read it as smooth (its normals spread over the
+    // sphere), and the smooth branch's heavy smoothing rounds the rims; its first output has
+    // planes, so it is restarted with the curved CAD parameters.
+    let mut clean = generate::sphere(40);
+    for p in &mut clean.positions {
+        p[2] = p[2].clamp(-0.7, 0.7);
+    }
+    let input = noisy(&clean, 0.3, NoiseMode::Normal, 32);
+    let problem = Problem::new(&input, "cut sphere").expect("problem");
+    assert!(problem.estimate.flatness < 0.5, "{:?}", problem.estimate);
+    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let report = &default.report;
+    let share = report.curved_share.expect("curved share");
+    assert!(
+        share < params::SMOOTH_PLANES_SHARE_LOW,
+        "curved share {share}"
+    );
+    assert!(
+        report.smooth_with_planes && report.curved_restart,
+        "{report:?}"
+    );
+    let smooth = DenoiseOptions {
+        alpha: Some(problem.estimate.alpha),
+        r: Some(problem.estimate.r),
+        ..Default::default()
+    };
+    let smooth = run(&problem, &smooth, None, &mut |_| {}).expect("run");
+    let err = |d| msae_deg(d, &input, &clean);
+    let (cad, round) = (err(default), err(smooth));
+    eprintln!(
+        "cut sphere σ = 0.3: curved CAD parameters {cad:.3}°, the smooth branch's {round:.3}°"
+    );
+    assert!(cad < 0.8 * round, "{cad:.3}° vs {round:.3}°");
+}
+
+#[test]
 fn height_noise_reads_the_normal_displacement_in_every_mode() {
     let cube = generate::cube(24);
     let level = |sigma: f64, mode: NoiseMode| estimate(&noisy(&cube, sigma, mode, 9)).height_noise;
