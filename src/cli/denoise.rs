@@ -251,6 +251,10 @@ fn print_summary(s: &Summary) {
                     ": a shape of planes, so the first pass was run again with the alpha and r above, eps = {:.1e} and {} passes",
                     r.eps, r.output_passes
                 )
+            } else if r.curved_restart && r.smooth_with_planes {
+                ": read as smooth but with planes (a curved CAD shape), so the first pass was run again with the curved parameters of the CAD alpha above".to_string()
+            } else if r.smooth_with_planes {
+                ": read as smooth but with planes; the curved CAD parameters were tried and not kept (they moved the surface further than the noise did)".to_string()
             } else if r.curved_restart {
                 format!(
                     ": mostly curved (a mean jump of {:.4} per edge off the creases), so the first pass was run again with the heavier smoothing above{}",
