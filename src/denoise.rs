@@ -573,7 +573,11 @@ pub fn run(
                 let m = crate::params::mean_jump_off_creases(&problem.topology, &geometry);
                 report.curved_jump = Some(m);
                 Some((
-                    crate::params::curved_parameters(alpha, r, t, m),
+                    if e.impulsive {
+                        crate::params::curved_parameters_impulsive(alpha, r, t, m)
+                    } else {
+                        crate::params::curved_parameters(alpha, r, t, m)
+                    },
                     RestartKind::Curved,
                 ))
             } else if e.flatness < 0.5 && planes > 0.0 {

@@ -332,6 +332,17 @@ fn the_curved_restarts_r_falls_as_the_side_turns_faster() {
         params::curved_parameters(200.0, 1.0, 0.0, 0.05),
         (200.0, 1.0)
     );
+    // Under impulsive noise: the same α, the same r times the factor (the CAD r still bounds
+    // it before the factor, where the rule's r is higher).
+    for (r0, m) in [(1.0, params::CURVED_JUMP_REF), (0.7, 0.01)] {
+        let (a, r) = params::curved_parameters(200.0, r0, 1.0, m);
+        let (ai, ri) = params::curved_parameters_impulsive(200.0, r0, 1.0, m);
+        assert_eq!(a, ai);
+        assert!(
+            (ri - params::CURVED_IMPULSIVE_R_FACTOR * r).abs() < 1e-9,
+            "{ri} {r}"
+        );
+    }
 }
 
 #[test]
