@@ -361,8 +361,10 @@ pub struct DenoiseReport {
     pub curved_share: Option<f64>,
     /// Whether the first pass was run again with planar parameters (α and r above are those).
     pub planar_restart: bool,
-    /// Whether the first pass was run again with [`crate::params::curved_parameters`] and kept:
-    /// a piecewise-flat shape whose first output is mostly curved (α and r above are those).
+    /// Whether the first pass was run again with [`crate::params::curved_parameters`] (or
+    /// [`crate::params::curved_parameters_impulsive`]) and kept: a piecewise-flat shape whose
+    /// first output is mostly curved, or a shape read as smooth whose first output has planes
+    /// ([`DenoiseReport::smooth_with_planes`]); α and r above are those.
     pub curved_restart: bool,
     /// [`crate::params::mean_jump_off_creases`] of the first pass's output, where the curved
     /// restart was tried: the turn per edge its r follows.
@@ -565,7 +567,7 @@ pub fn run(
             // cylinder) wants the heavier smoothing of a curved surface, kept short of facets.
             // (Only where the CAD branch leads: smooth shapes are all curved.)
             let t = crate::params::curvedness(share) * e.flatness;
-            // The restart to try, if any: its α and r, and whether it is the curved one.
+            // The restart to try, if any: its α and r, and which one it is.
             // A shape the input read as smooth whose first output has planes (a sphere cut
             // flat) is a curved CAD shape: the same heavier-than-CAD smoothing, from the CAD α.
             let planes = crate::params::planes_on_smooth(share);
@@ -702,8 +704,8 @@ pub fn run(
     })
 }
 
-/// A restart to try: its α and r, whether it is the curved one, and the first output's
-/// positions (normalised frame) it is judged against.
+/// A restart to try: its α and r, which restart it is, and the first output's positions
+/// (normalised frame) it is judged against.
 #[derive(Clone, Copy)]
 struct Candidate<'a> {
     params: (f64, f64),
@@ -741,9 +743,10 @@ enum Restarted {
 /// that check is skipped; for [`RestartKind::SmoothWithPlanes`] only its bound on the
 /// displacement counts) and, for the curved restart, where it has at most
 /// [`crate::params::CURVED_FACET_CREASE_FACTOR`] times the first output's edges over
-/// [`crate::params::CREASE_BAND_DEG`] (more means the side was cut into facets): [`Restarted::Kept`] with the report's α, r and convergence
-/// theirs, or [`Restarted::Rejected`] with the report's convergence left as the first pass had
-/// it (its counts and times include the discarded run either way).
+/// [`crate::params::CREASE_BAND_DEG`] (more means the side was cut into facets):
+/// [`Restarted::Kept`] with the report's α, r and convergence theirs, or
+/// [`Restarted::Rejected`] with the report's convergence left as the first pass had it (its
+/// counts and times include the discarded run either way).
 fn restart(
     problem: &Problem,
     candidate: &Candidate,

@@ -644,7 +644,7 @@ fn diffusion_residuals(
 
 /// How much detail a denoised surface has, free of the noise that blurs [`erosion`]'s reading:
 /// the growth of `R(64)` beyond what noise alone would give (`R(64) − R(32) − (R(32) − R(16))
-/// / 2`, 0 for a residual falling as 1/k), with `R` of [`diffusion_residuals`] on `n`, over
+/// / 2`, 0 for a residual falling as 1/k), with `R` of `diffusion_residuals` on `n`, over
 /// `h̄⁴` (`h̄` the mean jump-edge length, normalised frame). Where the detail is wider than the
 /// diffusion's reach the growth scales with `h̄⁴` (11.5k and 46k-face tori: 2.05e3 and 2.14e3),
 /// so the ratio is the surface's and not its resolution's. Read on the first pass's output:
@@ -934,8 +934,9 @@ pub fn curved_parameters(alpha: f64, r: f64, t: f64, mean_jump: f64) -> (f64, f6
     (a, (r.ln() * (1.0 - t) + r_c.ln() * t).exp())
 }
 
-/// r/α of the curved restart under impulsive noise, as a factor on [`curved_r_per_alpha`]:
-/// with most vertices unmoved the side stands a higher r before it facets. On three capped
+/// The curved restart's r under impulsive noise, as a factor on the r of
+/// [`curved_parameters`]: with most vertices unmoved the side stands a higher r before it
+/// facets. On three capped
 /// cylinders (64, 96, 128 vertices around, 10% of the vertices moved by σ = 0.5) the oracle's
 /// r/α was 0.018–0.021 against the rule's 0.0073–0.0078; at the restart's α, r × 1 / 1.5 / 2 /
 /// 3 gave 0.608 / 0.524 / 0.447 / 1.945° (64 around; facets at 3), 0.497 / 0.478 / 0.412 /
@@ -1011,8 +1012,8 @@ fn crease_band(topo: &Topology, jumps: &[V3]) -> Vec<bool> {
 
 /// r of the curved restart's second try, as a factor on the first's, where the first cut the
 /// side into facets (its output had over [`CURVED_FACET_CREASE_FACTOR`] times the first pass's
-/// edges over [`CREASE_BAND_DEG`]: [`crease_edges`]). The facet cliff of [`CURVED_R_PER_ALPHA`] moves with the noise and the
-/// shape: on 36 inputs of capped cylinders and rods (48–160 vertices around, σ = 0.1–0.3) the
+/// edges over [`CREASE_BAND_DEG`]: [`crease_edges`]). The facet cliff of
+/// [`CURVED_R_PER_ALPHA`] moves with the noise and the shape: on 36 inputs of capped cylinders and rods (48–160 vertices around, σ = 0.1–0.3) the
 /// rule's r crossed it on three (σ = 0.3: 6.1–8.1° against oracles of 0.67–0.80°). Well below
 /// it the side stays smooth: factors 0.2 / 0.3 / 0.4 / 0.5 gave a geometric mean of 1.255 /
 /// 1.219 / 1.233 / 1.284 × the oracle's error over the 36.
@@ -1050,7 +1051,7 @@ pub fn crease_edges(topo: &Topology, geometry: &Geometry) -> usize {
         .count()
 }
 
-/// The mean ‖[N]_e‖ over the edges whose two faces are both off the crease bands (as in
+/// The mean ‖\[N\]_e‖ over the edges whose two faces are both off the crease bands (as in
 /// [`curved_share_off_creases`]), read on a first pass's output: the turn per edge of its
 /// smooth curved parts, diluted by its flat ones (which read 0). 0 where no such edge exists.
 pub fn mean_jump_off_creases(topo: &Topology, geometry: &Geometry) -> f64 {
