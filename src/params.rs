@@ -928,18 +928,28 @@ pub fn curved_r_per_alpha(mean_jump: f64) -> f64 {
 /// [`mean_jump_off_creases`]: α × [`CURVED_ALPHA_FACTOR`]^t, r moved (log scale) by `t`
 /// towards `min(r, curved_r_per_alpha(mean_jump) × α')`.
 pub fn curved_parameters(alpha: f64, r: f64, t: f64, mean_jump: f64) -> (f64, f64) {
+    curved_parameters_scaled(alpha, r, t, mean_jump, 1.0)
+}
+
+/// [`curved_parameters`] with the restart's r (before the blend by `t`) times `r_factor`.
+fn curved_parameters_scaled(
+    alpha: f64,
+    r: f64,
+    t: f64,
+    mean_jump: f64,
+    r_factor: f64,
+) -> (f64, f64) {
     let t = t.clamp(0.0, 1.0);
     let a = alpha * CURVED_ALPHA_FACTOR.powf(t);
-    let r_c = r.min(curved_r_per_alpha(mean_jump) * a);
+    let r_c = r_factor * r.min(curved_r_per_alpha(mean_jump) * a);
     (a, (r.ln() * (1.0 - t) + r_c.ln() * t).exp())
 }
 
 /// The curved restart's r under impulsive noise, as a factor on the r of
 /// [`curved_parameters`]: with most vertices unmoved the side stands a higher r before it
-/// facets. On three capped
-/// cylinders (64, 96, 128 vertices around, 10% of the vertices moved by σ = 0.5) the oracle's
-/// r/α was 0.018–0.021 against the rule's 0.0073–0.0078; at the restart's α, r × 1 / 1.5 / 2 /
-/// 3 gave 0.608 / 0.524 / 0.447 / 1.945° (64 around; facets at 3), 0.497 / 0.478 / 0.412 /
+/// facets. On three capped cylinders (64, 96, 128 vertices around, 10% of the vertices moved
+/// by σ = 0.5) the oracle's r/α was 0.018–0.021 against the rule's 0.0073–0.0078; at the
+/// restart's α, r × 1 / 1.5 / 2 / 3 gave 0.608 / 0.524 / 0.447 / 1.945° (64 around; facets at 3), 0.497 / 0.478 / 0.412 /
 /// 0.360° (96), 0.634 / 0.626 / 0.614 / 0.500° (128).
 pub const CURVED_IMPULSIVE_R_FACTOR: f64 = 2.0;
 
@@ -948,10 +958,7 @@ pub const CURVED_IMPULSIVE_R_FACTOR: f64 = 2.0;
 /// r/α alone) the 128-around cylinder, whose slow turn the rule's clamp holds at r/α 0.02,
 /// got r/α 0.035 and 1.006° against 0.614°.
 pub fn curved_parameters_impulsive(alpha: f64, r: f64, t: f64, mean_jump: f64) -> (f64, f64) {
-    let t = t.clamp(0.0, 1.0);
-    let a = alpha * CURVED_ALPHA_FACTOR.powf(t);
-    let r_c = CURVED_IMPULSIVE_R_FACTOR * r.min(curved_r_per_alpha(mean_jump) * a);
-    (a, (r.ln() * (1.0 - t) + r_c.ln() * t).exp())
+    curved_parameters_scaled(alpha, r, t, mean_jump, CURVED_IMPULSIVE_R_FACTOR)
 }
 
 /// [`curved_share_off_creases`] of a first pass's output below this is a fully planar shape,

@@ -27,6 +27,22 @@ fn msae_deg(d: tvdenoise::denoise::Denoised, input: &Mesh, clean: &Mesh) -> f64 
     a.iter().sum::<f64>() / a.len() as f64
 }
 
+/// The default run on `problem`.
+fn run_default(problem: &Problem) -> tvdenoise::denoise::Denoised {
+    let opts = tvdenoise::denoise::DenoiseOptions::default();
+    tvdenoise::denoise::run(problem, &opts, None, &mut |_| {}).expect("run")
+}
+
+/// A run on `problem` at the given α and r (both given: no restart).
+fn run_at(problem: &Problem, alpha: f64, r: f64) -> tvdenoise::denoise::Denoised {
+    let opts = tvdenoise::denoise::DenoiseOptions {
+        alpha: Some(alpha),
+        r: Some(r),
+        ..Default::default()
+    };
+    tvdenoise::denoise::run(problem, &opts, None, &mut |_| {}).expect("run")
+}
+
 fn estimate(mesh: &Mesh) -> tvdenoise::params::Estimate {
     Problem::new(mesh, "test").expect("problem").estimate
 }
@@ -113,7 +129,6 @@ fn erosion_tells_noise_from_detail() {
 
 #[test]
 fn a_coarse_or_lightly_noisy_sphere_reads_plain() {
-    use tvdenoise::denoise::{run, DenoiseOptions};
     // A 3.9k-face cube-sphere: its faces shrink towards the cube's corners, so graph averaging
     // tilts even its clean normals, and at σ = 0.1 that tilt reads as detail (measured 1.70).
     let clean = generate::sphere(18);
@@ -128,7 +143,7 @@ fn a_coarse_or_lightly_noisy_sphere_reads_plain() {
         .expect("geometric erosion with the erosion");
     assert!(g < params::GEOMETRIC_EROSION_PLAIN, "geometric erosion {g}");
     assert!(e.plainness > 0.99, "{e:?}");
-    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let default = run_default(&problem);
     // What the graph erosion alone made of it: the rule without the geometric reading.
     let (alpha, r) = default_parameters(
         e.x,
@@ -144,12 +159,7 @@ fn a_coarse_or_lightly_noisy_sphere_reads_plain() {
             curvature_jump: e.curvature_jump.expect("curvature"),
         },
     );
-    let detailed = DenoiseOptions {
-        alpha: Some(alpha),
-        r: Some(r),
-        ..Default::default()
-    };
-    let detailed = run(&problem, &detailed, None, &mut |_| {}).expect("run");
+    let detailed = run_at(&problem, alpha, r);
     let err = |d| msae_deg(d, &input, &clean);
     let (plain, detail) = (err(default), err(detailed));
     eprintln!("sphere 3.9k σ = 0.1: read as plain {plain:.3}°, as detailed (α {alpha:.0}, r {r:.3}) {detail:.3}°");
@@ -184,7 +194,6 @@ fn a_coarse_or_lightly_noisy_sphere_reads_plain() {
 
 #[test]
 fn a_torus_is_smoothed_short_of_facets() {
-    use tvdenoise::denoise::{run, DenoiseOptions};
     // 11.5k faces, tube radius 0.4: plain, but its tube turns 2.4× faster per edge than a
     // sphere's of the same resolution, and TV cuts it into facets above r/α ≈ 0.0095.
     let clean = generate::torus(120, 48, 0.4);
@@ -196,14 +205,9 @@ fn a_torus_is_smoothed_short_of_facets() {
     let sphere = estimate(&noisy(&generate::sphere(27), 0.2, NoiseMode::Normal, 500));
     let c_sphere = sphere.curvature_jump.expect("curvature on a smooth shape");
     assert!(c > 2.0 * c_sphere, "torus {c}, sphere {c_sphere}");
-    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let default = run_default(&problem);
     // The plain r of that sphere, on the torus.
-    let sphere_r = DenoiseOptions {
-        alpha: Some(e.alpha),
-        r: Some(params::plain_r(c_sphere)),
-        ..Default::default()
-    };
-    let sphere_r = run(&problem, &sphere_r, None, &mut |_| {}).expect("run");
+    let sphere_r = run_at(&problem, e.alpha, params::plain_r(c_sphere));
     let err = |d| msae_deg(d, &input, &clean);
     let (own, other) = (err(default), err(sphere_r));
     eprintln!(
@@ -216,7 +220,6 @@ fn a_torus_is_smoothed_short_of_facets() {
 
 #[test]
 fn a_smooth_surface_read_as_detailed_is_restarted_plain_where_the_noise_says_so() {
-    use tvdenoise::denoise::{run, DenoiseOptions};
     // An ellipsoid 2 × 1 × 0.7 (the 8.7k-face sphere scaled): plain, but its curvature varies,
     // so at σ = 0.1 the input's erosion reads detail; the first pass's output does not.
     let mut clean = generate::sphere(27);
@@ -226,7 +229,7 @@ fn a_smooth_surface_read_as_detailed_is_restarted_plain_where_the_noise_says_so(
     let input = noisy(&clean, 0.1, NoiseMode::Normal, 400);
     let problem = Problem::new(&input, "ellipsoid").expect("problem");
     assert!(problem.estimate.plainness < 0.01, "{:?}", problem.estimate);
-    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let default = run_default(&problem);
     let detail = default
         .report
         .surface_detail
@@ -238,12 +241,7 @@ fn a_smooth_surface_read_as_detailed_is_restarted_plain_where_the_noise_says_so(
         default.report.displacements
     );
     // The input's parameters, given: no restart.
-    let given = DenoiseOptions {
-        alpha: Some(problem.estimate.alpha),
-        r: Some(problem.estimate.r),
-        ..Default::default()
-    };
-    let given = run(&problem, &given, None, &mut |_| {}).expect("run");
+    let given = run_at(&problem, problem.estimate.alpha, problem.estimate.r);
     assert!(!given.report.plain_restart && given.report.surface_detail.is_none());
     let err = |d| msae_deg(d, &input, &clean);
     let (plain, detailed) = (err(default), err(given));
@@ -256,7 +254,7 @@ fn a_smooth_surface_read_as_detailed_is_restarted_plain_where_the_noise_says_so(
     let clean = generate::bumpy_sphere(18, 0.03, 12.0);
     let input = noisy(&clean, 0.1, NoiseMode::Normal, 600);
     let problem = Problem::new(&input, "bumpy").expect("problem");
-    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let default = run_default(&problem);
     let [_, d_plain, target] = default.report.displacements.expect("the restart is tried");
     assert!(
         d_plain > params::PLAIN_DISPLACEMENT_MAX * target,
@@ -267,14 +265,13 @@ fn a_smooth_surface_read_as_detailed_is_restarted_plain_where_the_noise_says_so(
 
 #[test]
 fn a_mostly_curved_cad_shape_is_smoothed_harder() {
-    use tvdenoise::denoise::{run, DenoiseOptions};
     // A capped cylinder (8.6k faces): piecewise-flat by its normals, but its smooth side is two
     // thirds of it, and the CAD α fitted on fandisk and the part leaves its noise.
     let clean = generate::cylinder(96, 30, 1.0, 2.0);
     let input = noisy(&clean, 0.2, NoiseMode::Normal, 702);
     let problem = Problem::new(&input, "cylinder").expect("problem");
     assert!(problem.estimate.flatness > 0.99, "{:?}", problem.estimate);
-    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let default = run_default(&problem);
     let share = default.report.curved_share.expect("the planar check ran");
     assert!(share > params::CURVED_SHARE_HIGH, "curved share {share}");
     assert!(
@@ -283,12 +280,7 @@ fn a_mostly_curved_cad_shape_is_smoothed_harder() {
         default.report.displacements
     );
     assert!(!default.report.planar_restart && !default.report.plain_restart);
-    let given = DenoiseOptions {
-        alpha: Some(problem.estimate.alpha),
-        r: Some(problem.estimate.r),
-        ..Default::default()
-    };
-    let given = run(&problem, &given, None, &mut |_| {}).expect("run");
+    let given = run_at(&problem, problem.estimate.alpha, problem.estimate.r);
     assert!(!given.report.curved_restart);
     let err = |d| msae_deg(d, &input, &clean);
     let (curved, cad) = (err(default), err(given));
@@ -347,22 +339,16 @@ fn the_curved_restarts_r_falls_as_the_side_turns_faster() {
 
 #[test]
 fn a_slender_cylinder_is_smoothed_short_of_facets() {
-    use tvdenoise::denoise::{run, DenoiseOptions};
     // A rod (48 vertices around, 4.6k faces) under σ = 0.3: its side turns by 0.13 per edge,
     // and the r/α that suits a wider cylinder (0.012) cuts it into facets.
     let clean = generate::cylinder(48, 40, 0.5, 3.0);
     let input = noisy(&clean, 0.3, NoiseMode::Normal, 703);
     let problem = Problem::new(&input, "rod").expect("problem");
-    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let default = run_default(&problem);
     assert!(default.report.curved_restart, "{:?}", default.report);
     let q = default.report.r / default.report.alpha;
     assert!(q < 0.008, "r/α {q}");
-    let faceted = DenoiseOptions {
-        alpha: Some(default.report.alpha),
-        r: Some(0.012 * default.report.alpha),
-        ..Default::default()
-    };
-    let faceted = run(&problem, &faceted, None, &mut |_| {}).expect("run");
+    let faceted = run_at(&problem, default.report.alpha, 0.012 * default.report.alpha);
     let err = |d| msae_deg(d, &input, &clean);
     let (rule, fixed) = (err(default), err(faceted));
     eprintln!("rod σ = 0.3: r/α {q:.4} {rule:.3}°, r/α 0.012 {fixed:.3}°");
@@ -371,7 +357,6 @@ fn a_slender_cylinder_is_smoothed_short_of_facets() {
 
 #[test]
 fn a_rods_flat_columns_are_strips_not_planes() {
-    use tvdenoise::denoise::{run, DenoiseOptions};
     // A rod of 64 vertices around (12.8k faces) under σ = 0.3: on the first pass's output two
     // neighbouring columns of its side, 5.6° apart, fall within one plane direction and hold
     // 3% of the area. Counted as planes, they made the rod read 0.40 curved and kept the CAD
@@ -379,16 +364,11 @@ fn a_rods_flat_columns_are_strips_not_planes() {
     let clean = generate::cylinder(64, 90, 0.5, 4.0);
     let input = noisy(&clean, 0.3, NoiseMode::Normal, 7);
     let problem = Problem::new(&input, "rod").expect("problem");
-    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let default = run_default(&problem);
     let share = default.report.curved_share.expect("curved share");
     assert!(share > 0.8, "curved share {share}");
     assert!(default.report.curved_restart, "{:?}", default.report);
-    let cad = DenoiseOptions {
-        alpha: Some(problem.estimate.alpha),
-        r: Some(problem.estimate.r),
-        ..Default::default()
-    };
-    let cad = run(&problem, &cad, None, &mut |_| {}).expect("run");
+    let cad = run_at(&problem, problem.estimate.alpha, problem.estimate.r);
     let err = |d| msae_deg(d, &input, &clean);
     let (rule, fixed) = (err(default), err(cad));
     eprintln!(
@@ -399,14 +379,13 @@ fn a_rods_flat_columns_are_strips_not_planes() {
 
 #[test]
 fn a_curved_restart_that_cuts_facets_is_tried_again_lower() {
-    use tvdenoise::denoise::{run, DenoiseOptions};
     // A rod of 56 vertices around (12.2k faces) under σ = 0.3: the rule's r/α for its turn per
     // edge is past the facet cliff here. The faceted output has more creases than the first
     // pass's; the second try at a third of the r keeps the side smooth.
     let clean = generate::cylinder(56, 100, 0.4, 4.0);
     let input = noisy(&clean, 0.3, NoiseMode::Normal, 7);
     let problem = Problem::new(&input, "rod").expect("problem");
-    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let default = run_default(&problem);
     let report = &default.report;
     assert!(report.curved_retry && report.curved_restart, "{report:?}");
     let [first, kept] = report.crease_edges.expect("crease edges");
@@ -414,12 +393,11 @@ fn a_curved_restart_that_cuts_facets_is_tried_again_lower() {
         kept <= first,
         "{kept} creases against the first output's {first}"
     );
-    let faceted = DenoiseOptions {
-        alpha: Some(report.alpha),
-        r: Some(report.r / params::CURVED_RETRY_R_FACTOR),
-        ..Default::default()
-    };
-    let faceted = run(&problem, &faceted, None, &mut |_| {}).expect("run");
+    let faceted = run_at(
+        &problem,
+        report.alpha,
+        report.r / params::CURVED_RETRY_R_FACTOR,
+    );
     let err = |d| msae_deg(d, &input, &clean);
     let (retried, cut) = (err(default), err(faceted));
     eprintln!("rod σ = 0.3: second try {retried:.3}°, the first try's r {cut:.3}°");
@@ -428,7 +406,6 @@ fn a_curved_restart_that_cuts_facets_is_tried_again_lower() {
 
 #[test]
 fn under_impulsive_noise_the_curved_restart_is_judged_by_its_facets_alone() {
-    use tvdenoise::denoise::{run, DenoiseOptions};
     // The rod of the strip test under impulsive noise (10% of the vertices, σ = 0.5): most
     // vertices did not move, so the median height noise is no measure of how far the smoothing
     // may move the surface, and the discrepancy check turned the restart down.
@@ -436,14 +413,9 @@ fn under_impulsive_noise_the_curved_restart_is_judged_by_its_facets_alone() {
     let input = noisy(&clean, 0.5, NoiseMode::Impulsive, 23);
     let problem = Problem::new(&input, "rod").expect("problem");
     assert!(problem.estimate.impulsive);
-    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let default = run_default(&problem);
     assert!(default.report.curved_restart, "{:?}", default.report);
-    let cad = DenoiseOptions {
-        alpha: Some(problem.estimate.alpha),
-        r: Some(problem.estimate.r),
-        ..Default::default()
-    };
-    let cad = run(&problem, &cad, None, &mut |_| {}).expect("run");
+    let cad = run_at(&problem, problem.estimate.alpha, problem.estimate.r);
     let err = |d| msae_deg(d, &input, &clean);
     let (curved, fixed) = (err(default), err(cad));
     eprintln!("rod, impulsive: curved restart {curved:.3}°, the CAD parameters {fixed:.3}°");
@@ -452,7 +424,6 @@ fn under_impulsive_noise_the_curved_restart_is_judged_by_its_facets_alone() {
 
 #[test]
 fn a_sphere_cut_flat_is_smoothed_as_a_curved_cad_shape() {
-    use tvdenoise::denoise::{run, DenoiseOptions};
     // A sphere (19k faces) cut by the planes z = ±0.7: two flat caps, a quarter of the area,
     // behind sharp rims. The input's statistics read it as smooth (its normals spread over the
     // sphere), and the smooth branch's heavy smoothing rounds the rims; its first output has
@@ -464,7 +435,7 @@ fn a_sphere_cut_flat_is_smoothed_as_a_curved_cad_shape() {
     let input = noisy(&clean, 0.3, NoiseMode::Normal, 32);
     let problem = Problem::new(&input, "cut sphere").expect("problem");
     assert!(problem.estimate.flatness < 0.5, "{:?}", problem.estimate);
-    let default = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let default = run_default(&problem);
     let report = &default.report;
     let share = report.curved_share.expect("curved share");
     assert!(
@@ -475,12 +446,7 @@ fn a_sphere_cut_flat_is_smoothed_as_a_curved_cad_shape() {
         report.smooth_with_planes && report.curved_restart,
         "{report:?}"
     );
-    let smooth = DenoiseOptions {
-        alpha: Some(problem.estimate.alpha),
-        r: Some(problem.estimate.r),
-        ..Default::default()
-    };
-    let smooth = run(&problem, &smooth, None, &mut |_| {}).expect("run");
+    let smooth = run_at(&problem, problem.estimate.alpha, problem.estimate.r);
     let err = |d| msae_deg(d, &input, &clean);
     let (cad, round) = (err(default), err(smooth));
     eprintln!(
@@ -744,11 +710,11 @@ fn the_planar_check_leaves_the_crease_bands_out() {
 /// noisy part is not.
 #[test]
 fn a_cube_gets_the_planar_parameters_and_the_part_does_not() {
-    use tvdenoise::denoise::{run, DenoiseOptions};
+    use tvdenoise::denoise::DenoiseOptions;
     let clean = generate::cube(20);
     let input = noisy(&clean, 0.2, NoiseMode::Normal, 42);
     let problem = Problem::new(&input, "cube").expect("problem");
-    let planar = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let planar = run_default(&problem);
     assert!(planar.report.planar_restart);
     // The discarded first pass, then the restarted pipeline with its extra pass.
     let planar_passes = tvdenoise::denoise::PASSES + params::PLANAR_EXTRA_PASSES;
@@ -762,12 +728,7 @@ fn a_cube_gets_the_planar_parameters_and_the_part_does_not() {
     let eps = DenoiseOptions::default().eps;
     assert!((planar.report.eps / (eps * params::PLANAR_EPS_FACTOR) - 1.0).abs() < 1e-12);
     let (a0, r0) = problem.parameters(&DenoiseOptions::default());
-    let without = DenoiseOptions {
-        alpha: Some(a0),
-        r: Some(r0),
-        ..Default::default()
-    };
-    let cad = run(&problem, &without, None, &mut |_| {}).expect("run");
+    let cad = run_at(&problem, a0, r0);
     assert!(!cad.report.planar_restart && cad.report.curved_share.is_none());
     let err = |d| msae_deg(d, &input, &clean);
     let (e_planar, e_cad) = (err(planar), err(cad));
@@ -777,7 +738,7 @@ fn a_cube_gets_the_planar_parameters_and_the_part_does_not() {
     let part = generate::cad_part(16);
     let input = noisy(&part, 0.2, NoiseMode::Normal, 42);
     let problem = Problem::new(&input, "part").expect("problem");
-    let out = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let out = run_default(&problem);
     assert!(!out.report.planar_restart, "{:?}", out.report.curved_share);
     assert_eq!(out.report.passes, tvdenoise::denoise::PASSES);
     assert_eq!(out.report.output_passes, tvdenoise::denoise::PASSES);
@@ -794,7 +755,7 @@ fn the_planar_restart_runs_an_extra_pass_that_helps() {
     let clean = generate::cube(28);
     let input = noisy(&clean, 0.3, NoiseMode::Isotropic, 21);
     let problem = Problem::new(&input, "cube").expect("problem");
-    let planar = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let planar = run_default(&problem);
     assert!(
         planar.report.planar_restart,
         "{:?}",
@@ -876,22 +837,17 @@ fn the_tangential_ratio_tells_isotropic_noise_from_noise_along_the_normals() {
 /// along the normals does not get it.
 #[test]
 fn isotropic_noise_gets_an_extra_pass_that_helps() {
-    use tvdenoise::denoise::{run, DenoiseOptions, PASSES};
+    use tvdenoise::denoise::PASSES;
     let clean = generate::cad_part(20);
     let input = noisy(&clean, 0.3, NoiseMode::Isotropic, 21);
     let problem = Problem::new(&input, "part").expect("problem");
-    let out = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let out = run_default(&problem);
     assert!(out.report.tangential_noise && !out.report.planar_restart);
     assert_eq!(
         out.report.output_passes,
         PASSES + params::TANGENTIAL_EXTRA_PASSES
     );
-    let plain = DenoiseOptions {
-        alpha: Some(out.report.alpha),
-        r: Some(out.report.r),
-        ..Default::default()
-    };
-    let two = run(&problem, &plain, None, &mut |_| {}).expect("run");
+    let two = run_at(&problem, out.report.alpha, out.report.r);
     assert!(!two.report.tangential_noise && two.report.output_passes == PASSES);
     let err = |d| msae_deg(d, &input, &clean);
     let (e_extra, e_two) = (err(out), err(two));
@@ -900,6 +856,6 @@ fn isotropic_noise_gets_an_extra_pass_that_helps() {
 
     let input = noisy(&clean, 0.3, NoiseMode::Normal, 21);
     let problem = Problem::new(&input, "part").expect("problem");
-    let out = run(&problem, &DenoiseOptions::default(), None, &mut |_| {}).expect("run");
+    let out = run_default(&problem);
     assert!(!out.report.tangential_noise && out.report.output_passes == PASSES);
 }
