@@ -224,6 +224,12 @@ fn smoothstep(t: f64) -> f64 {
     t * t * (3.0 - 2.0 * t)
 }
 
+/// 0 at `x ≤ lo`, 1 at `x ≥ hi`, [`smoothstep`] between: the blend of every reading's two
+/// thresholds.
+fn ramp(x: f64, lo: f64, hi: f64) -> f64 {
+    smoothstep((x - lo) / (hi - lo))
+}
+
 /// [`normal_spread`] below this is fully piecewise-flat, above [`SPREAD_SMOOTH`] fully smooth
 /// (measured: fandisk 0.15–0.19, generated part 0.055–0.078, bunny and igea 0.69–0.74,
 /// spheres 0.75–0.89).
@@ -236,12 +242,12 @@ pub const EROSION_DETAIL: f64 = 0.66;
 
 /// Piecewise-flatness from [`normal_spread`].
 pub fn flatness(spread: f64) -> f64 {
-    1.0 - smoothstep((spread - SPREAD_FLAT) / (SPREAD_SMOOTH - SPREAD_FLAT))
+    1.0 - ramp(spread, SPREAD_FLAT, SPREAD_SMOOTH)
 }
 
 /// Plainness from [`erosion`].
 pub fn plainness(erosion: f64) -> f64 {
-    1.0 - smoothstep((erosion - EROSION_PLAIN) / (EROSION_DETAIL - EROSION_PLAIN))
+    1.0 - ramp(erosion, EROSION_PLAIN, EROSION_DETAIL)
 }
 
 /// α for a surface free of detail: heavy smoothing. The oracle's error valley on spheres runs
@@ -596,9 +602,7 @@ pub const GEOMETRIC_EROSION_DETAIL: f64 = 0.38;
 
 /// Plainness from [`geometric_erosion`] (1 plain, 0 undecided).
 pub fn geometric_plainness(erosion: f64) -> f64 {
-    1.0 - smoothstep(
-        (erosion - GEOMETRIC_EROSION_PLAIN) / (GEOMETRIC_EROSION_DETAIL - GEOMETRIC_EROSION_PLAIN),
-    )
+    1.0 - ramp(erosion, GEOMETRIC_EROSION_PLAIN, GEOMETRIC_EROSION_DETAIL)
 }
 
 /// The ratio of [`erosion`] with a finite-volume diffusion in place of [`smooth_normals`], all
@@ -901,15 +905,16 @@ pub const SMOOTH_PLANES_SHARE_HIGH: f64 = 0.90;
 /// How much of a shape read as smooth is on planes, from [`curved_share_off_creases`]: 1 at
 /// [`SMOOTH_PLANES_SHARE_LOW`] and below, 0 from [`SMOOTH_PLANES_SHARE_HIGH`].
 pub fn planes_on_smooth(curved_share: f64) -> f64 {
-    1.0 - smoothstep(
-        (curved_share - SMOOTH_PLANES_SHARE_LOW)
-            / (SMOOTH_PLANES_SHARE_HIGH - SMOOTH_PLANES_SHARE_LOW),
+    1.0 - ramp(
+        curved_share,
+        SMOOTH_PLANES_SHARE_LOW,
+        SMOOTH_PLANES_SHARE_HIGH,
     )
 }
 
 /// How mostly-curved a piecewise-flat shape is, from [`curved_share_off_creases`]: 0 to 1.
 pub fn curvedness(curved_share: f64) -> f64 {
-    smoothstep((curved_share - CURVED_SHARE_LOW) / (CURVED_SHARE_HIGH - CURVED_SHARE_LOW))
+    ramp(curved_share, CURVED_SHARE_LOW, CURVED_SHARE_HIGH)
 }
 
 /// r/α for the curved restart from [`mean_jump_off_creases`] `m` of the first pass's output:
@@ -1134,7 +1139,7 @@ pub const PLANAR_EXTRA_PASSES: usize = 1;
 /// How planar a first pass's output is, from its [`curved_share_off_creases`]: 1 for planes only, 0 once
 /// a curved patch holds [`PLANAR_SHARE_CURVED`] of the area.
 pub fn planarity(curved_share: f64) -> f64 {
-    1.0 - smoothstep((curved_share - PLANAR_SHARE_FLAT) / (PLANAR_SHARE_CURVED - PLANAR_SHARE_FLAT))
+    1.0 - ramp(curved_share, PLANAR_SHARE_FLAT, PLANAR_SHARE_CURVED)
 }
 
 /// α and r moved (log scale) towards [`PLANAR_ALPHA_FACTOR`] α, [`R_PLANAR`] by `planarity`.
