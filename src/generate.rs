@@ -139,30 +139,6 @@ pub fn cylinder(n: usize, m: usize, radius: f64, height: f64) -> Mesh {
     let (n, m) = (n.max(6), m.max(1));
     let mut positions: Vec<[f64; 3]> = Vec::new();
     let mut faces: Vec<[u32; 3]> = Vec::new();
-    let ring = |positions: &mut Vec<[f64; 3]>, r: f64, count: usize, z: f64, phase: f64| {
-        let first = positions.len() as u32;
-        for i in 0..count {
-            let a = TAU * (i as f64 + phase) / count as f64;
-            positions.push([r * a.cos(), r * a.sin(), z]);
-        }
-        (first..first + count as u32).collect::<Vec<u32>>()
-    };
-    // The band between two closed rings, advancing on whichever is behind; `up` orients it
-    // outwards when `b` lies above (side) or inside (caps, seen from outside) `a`.
-    let band = |faces: &mut Vec<[u32; 3]>, a: &[u32], b: &[u32], up: bool| {
-        let (na, nb) = (a.len(), b.len());
-        let (mut i, mut j) = (0, 0);
-        while i < na || j < nb {
-            let t = if j >= nb || (i < na && (i + 1) * nb <= (j + 1) * na) {
-                i += 1;
-                [a[(i - 1) % na], a[i % na], b[j % nb]]
-            } else {
-                j += 1;
-                [a[i % na], b[j % nb], b[(j - 1) % nb]]
-            };
-            faces.push(if up { t } else { [t[0], t[2], t[1]] });
-        }
-    };
     let rings: Vec<Vec<u32>> = (0..=m)
         .map(|j| {
             ring(
@@ -175,7 +151,7 @@ pub fn cylinder(n: usize, m: usize, radius: f64, height: f64) -> Mesh {
         })
         .collect();
     for j in 0..m {
-        band(&mut faces, &rings[j], &rings[j + 1], true);
+        band(&mut faces, &rings[j], &rings[j + 1], true, [0.0; 2]);
     }
     let edge = TAU * radius / n as f64;
     let steps = ((radius / edge).round() as usize).max(1);
@@ -195,7 +171,7 @@ pub fn cylinder(n: usize, m: usize, radius: f64, height: f64) -> Mesh {
                 z,
                 0.5 * (k % 2) as f64,
             );
-            band(&mut faces, &outer, &inner, top);
+            band(&mut faces, &outer, &inner, top, [0.0; 2]);
             outer = inner;
         }
         let centre = positions.len() as u32;
@@ -206,6 +182,229 @@ pub fn cylinder(n: usize, m: usize, radius: f64, height: f64) -> Mesh {
         }
     }
     Mesh::new(positions, faces)
+}
+
+/// Appends a closed ring of `count` vertices of radius `r` about the z axis at height `z`,
+/// turned by `phase` of a step, and returns their indices.
+fn ring(positions: &mut Vec<[f64; 3]>, r: f64, count: usize, z: f64, phase: f64) -> Vec<u32> {
+    use std::f64::consts::TAU;
+    let first = positions.len() as u32;
+    for i in 0..count {
+        let a = TAU * (i as f64 + phase) / count as f64;
+        positions.push([r * a.cos(), r * a.sin(), z]);
+    }
+    (first..first + count as u32).collect()
+}
+
+/// Triangulates the band between two closed rings, advancing on whichever is behind; `up`
+/// orients it outwards when `b` lies above (a side) or inside (a cap, seen from outside) `a`.
+/// `phases` are the rings' turns in steps (as given to [`ring`]) that the advance allows for;
+/// the cylinder passes zeros whatever its rings' turns (its meshes stay as they were).
+fn band(faces: &mut Vec<[u32; 3]>, a: &[u32], b: &[u32], up: bool, phases: [f64; 2]) {
+    let (na, nb) = (a.len(), b.len());
+    let (mut i, mut j) = (0, 0);
+    // Where the next vertex of each ring lies, in turns.
+    let next_a = |i: usize| (i as f64 + 1.0 + phases[0]) / na as f64;
+    let next_b = |j: usize| (j as f64 + 1.0 + phases[1]) / nb as f64;
+    while i < na || j < nb {
+        let t = if j >= nb || (i < na && next_a(i) <= next_b(j)) {
+            i += 1;
+            [a[(i - 1) % na], a[i % na], b[j % nb]]
+        } else {
+            j += 1;
+            [a[i % na], b[j % nb], b[(j - 1) % nb]]
+        };
+        faces.push(if up { t } else { [t[0], t[2], t[1]] });
+    }
+}
+
+/// One piece of the profile of a [`revolution`]: a point `[ρ, z]` is at distance ρ from the
+/// z axis, at height z.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ProfilePiece {
+    /// A straight segment from the first point to the second.
+    Line([f64; 2], [f64; 2]),
+    /// A circular arc about `centre` of `radius`, from angle `from` to angle `to` (radians,
+    /// measured from the +ρ direction towards +z).
+    Arc {
+        centre: [f64; 2],
+        radius: f64,
+        from: f64,
+        to: f64,
+    },
+}
+
+impl ProfilePiece {
+    fn length(&self) -> f64 {
+        match *self {
+            ProfilePiece::Line(a, b) => (b[0] - a[0]).hypot(b[1] - a[1]),
+            ProfilePiece::Arc {
+                radius, from, to, ..
+            } => radius * (to - from).abs(),
+        }
+    }
+
+    /// The point at arc-length fraction `t` in [0, 1].
+    fn at(&self, t: f64) -> [f64; 2] {
+        match *self {
+            ProfilePiece::Line(a, b) => [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t],
+            ProfilePiece::Arc {
+                centre,
+                radius,
+                from,
+                to,
+            } => {
+                let a = from + (to - from) * t;
+                [centre[0] + radius * a.cos(), centre[1] + radius * a.sin()]
+            }
+        }
+    }
+}
+
+/// The closed surface made by turning a profile about the z axis, with edges of about `edge`:
+/// the profile (connected pieces from one pole, ρ = 0, to the other, ρ > 0 between) is sampled
+/// evenly by arc length within each piece, keeping the corners between pieces, which become
+/// the shape's sharp rims; each sample is a ring of vertices about as far apart as the samples
+/// (at least 6), each pole one vertex. Outward oriented. The rings' counts fall with the
+/// radius, so the triangles stay near equilateral except the fans at the poles.
+pub fn revolution(profile: &[ProfilePiece], edge: f64) -> Mesh {
+    use std::f64::consts::TAU;
+    let edge = edge.max(1e-6);
+    let mut samples: Vec<[f64; 2]> = Vec::new();
+    for piece in profile {
+        let steps = ((piece.length() / edge).round() as usize).max(1);
+        samples.extend((0..steps).map(|k| piece.at(k as f64 / steps as f64)));
+    }
+    if let Some(last) = profile.last() {
+        samples.push(last.at(1.0));
+    }
+    let mut positions: Vec<[f64; 3]> = Vec::new();
+    let mut faces: Vec<[u32; 3]> = Vec::new();
+    let mut previous: Vec<u32> = Vec::new();
+    let mut previous_phase = 0.0;
+    for (k, &[rho, z]) in samples.iter().enumerate() {
+        let phase = 0.5 * (k % 2) as f64;
+        let current = if rho <= 1e-12 {
+            positions.push([0.0, 0.0, z]);
+            vec![positions.len() as u32 - 1]
+        } else {
+            let count = ((TAU * rho / edge).round() as usize).max(6);
+            ring(&mut positions, rho, count, z, phase)
+        };
+        match (previous.len(), current.len()) {
+            (0, _) => {}
+            (1, _) | (_, 1) => {
+                // A pole: a fan from its vertex to the ring.
+                let (pole, ring, first) = if previous.len() == 1 {
+                    (previous[0], &current, true)
+                } else {
+                    (current[0], &previous, false)
+                };
+                for i in 0..ring.len() {
+                    let (a, b) = (ring[i], ring[(i + 1) % ring.len()]);
+                    faces.push(if first { [pole, b, a] } else { [a, b, pole] });
+                }
+            }
+            _ => band(
+                &mut faces,
+                &previous,
+                &current,
+                true,
+                [previous_phase, phase],
+            ),
+        }
+        previous = current;
+        previous_phase = phase;
+    }
+    let mut mesh = Mesh::new(positions, faces);
+    // A profile run the other way round gives an inward surface: turn it outwards.
+    let volume: f64 = mesh
+        .faces
+        .iter()
+        .map(|f| {
+            let [a, b, c] = f.map(|v| mesh.positions[v as usize]);
+            a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+                + a[2] * (b[0] * c[1] - b[1] * c[0])
+        })
+        .sum();
+    if volume < 0.0 {
+        for f in &mut mesh.faces {
+            f.swap(1, 2);
+        }
+    }
+    mesh
+}
+
+/// A cone of base radius 1 and height 1 on a flat base: a curved side whose curvature grows
+/// towards the apex (a point where it is not smooth), a sharp 45°/90° rim, and a plane.
+pub fn cone(edge: f64) -> Mesh {
+    use ProfilePiece::Line;
+    revolution(
+        &[Line([0.0, 1.0], [1.0, 0.0]), Line([1.0, 0.0], [0.0, 0.0])],
+        edge,
+    )
+}
+
+/// A lens: two spherical caps of radius 1.5 meeting at a sharp rim of radius 1 (a 96° crease).
+/// Smooth but for that one crease.
+pub fn lens(edge: f64) -> Mesh {
+    let radius = 1.5f64;
+    let d = (radius * radius - 1.0).sqrt();
+    let rim = d.atan2(1.0);
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    revolution(
+        &[
+            ProfilePiece::Arc {
+                centre: [0.0, -d],
+                radius,
+                from: half_pi,
+                to: rim,
+            },
+            ProfilePiece::Arc {
+                centre: [0.0, d],
+                radius,
+                from: -rim,
+                to: -half_pi,
+            },
+        ],
+        edge,
+    )
+}
+
+/// A bullet: a hemisphere of radius 1 on a cylinder of height 1 (joined smoothly), on a flat
+/// base (a sharp 90° rim).
+pub fn bullet(edge: f64) -> Mesh {
+    use ProfilePiece::{Arc, Line};
+    revolution(
+        &[
+            Arc {
+                centre: [0.0, 1.0],
+                radius: 1.0,
+                from: std::f64::consts::FRAC_PI_2,
+                to: 0.0,
+            },
+            Line([1.0, 1.0], [1.0, 0.0]),
+            Line([1.0, 0.0], [0.0, 0.0]),
+        ],
+        edge,
+    )
+}
+
+/// A stepped shaft: a cylinder of radius 1 and height 0.8 under one of radius 0.6 and height
+/// 0.8, with flat ends and a flat shoulder: two curved sides, three planes, four sharp rims
+/// (one of them concave).
+pub fn shaft(edge: f64) -> Mesh {
+    use ProfilePiece::Line;
+    revolution(
+        &[
+            Line([0.0, 1.6], [0.6, 1.6]),
+            Line([0.6, 1.6], [0.6, 0.8]),
+            Line([0.6, 0.8], [1.0, 0.8]),
+            Line([1.0, 0.8], [1.0, 0.0]),
+            Line([1.0, 0.0], [0.0, 0.0]),
+        ],
+        edge,
+    )
 }
 
 /// A CAD-like part: a 2 × 1 × 0.6 block with sharp 90° creases, a shallow step across the top

@@ -100,6 +100,23 @@ fn errors_name_the_file_exit_non_zero_and_write_nothing() {
 }
 
 #[test]
+fn generate_aims_a_surface_of_revolution_at_the_faces_asked_for() {
+    for (shape, faces) in [("cone", 3000usize), ("shaft", 20000)] {
+        let out = tmp(&format!("{shape}_{faces}.obj"));
+        let _ = std::fs::remove_file(&out);
+        let o = bin()
+            .args(["generate", shape, "--faces", &faces.to_string(), "-o"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let m = tvdenoise::mesh::io::read_mesh(&out).unwrap();
+        let got = m.n_faces() as f64 / faces as f64;
+        assert!((0.85..1.15).contains(&got), "{shape}: {} faces", m.n_faces());
+    }
+}
+
+#[test]
 fn generate_refuses_impossible_bumps() {
     let out = tmp("bumps.obj");
     let _ = std::fs::remove_file(&out);

@@ -1,5 +1,5 @@
-//! The project's own shapes: the planar block, the torus, and the jitter that makes irregular
-//! meshes.
+//! The project's own shapes: the planar block, the torus, the capped cylinder, the surfaces of
+//! revolution (cone, lens, bullet, shaft) and the jitter that makes irregular meshes.
 
 use tvdenoise::generate;
 use tvdenoise::operators::Geometry;
@@ -189,4 +189,93 @@ fn jitter_moves_smooth_regions_in_their_tangent_plane() {
         "{moved} of {}",
         sphere.n_vertices()
     );
+}
+
+/// Volume enclosed by a closed mesh (positive when it is oriented outwards).
+fn volume(m: &Mesh) -> f64 {
+    m.faces
+        .iter()
+        .map(|f| {
+            let [a, b, c] = f.map(|v| m.positions[v as usize]);
+            (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+                + a[2] * (b[0] * c[1] - b[1] * c[0]))
+                / 6.0
+        })
+        .sum()
+}
+
+#[test]
+fn the_surfaces_of_revolution_are_closed_outward_and_well_shaped() {
+    use std::f64::consts::PI;
+    // Lens: two caps of a sphere of radius 1.5, each of height 1.5 − √1.25.
+    let cap = 1.5 - 1.25f64.sqrt();
+    let shapes = [
+        ("cone", generate::cone(0.04), PI / 3.0),
+        (
+            "lens",
+            generate::lens(0.04),
+            2.0 * PI * cap * cap * (4.5 - cap) / 3.0,
+        ),
+        ("bullet", generate::bullet(0.04), 2.0 * PI / 3.0 + PI),
+        ("shaft", generate::shaft(0.04), PI * 0.8 * (1.0 + 0.36)),
+    ];
+    for (name, mesh, exact) in shapes {
+        let (t, g) = geometry(&mesh);
+        assert_eq!(t.n_boundary_edges, 0, "{name}");
+        assert_eq!(t.n_nonmanifold_edges, 0, "{name}");
+        assert_eq!(t.n_inconsistent_edges, 0, "{name}");
+        assert_eq!(
+            mesh.n_vertices() as i64 - t.edges.len() as i64 + mesh.n_faces() as i64,
+            2,
+            "{name}: not a sphere's topology"
+        );
+        // Outward, and the polyhedron is within 1% of the solid it samples (inscribed rings).
+        let v = volume(&mesh);
+        assert!(v > 0.0, "{name}: inward");
+        assert!((v / exact - 1.0).abs() < 0.01, "{name}: {v} vs {exact}");
+        // Triangles about the edge length asked for, none thin: rings whose counts follow the
+        // radius, and no slivers at the poles.
+        let quality = mesh
+            .faces
+            .iter()
+            .zip(&g.areas)
+            .map(|(f, a)| {
+                let p = f.map(|v| mesh.positions[v as usize]);
+                let l2: f64 = (0..3)
+                    .map(|k| {
+                        let (u, w) = (p[k], p[(k + 1) % 3]);
+                        (u[0] - w[0]).powi(2) + (u[1] - w[1]).powi(2) + (u[2] - w[2]).powi(2)
+                    })
+                    .sum();
+                4.0 * 3f64.sqrt() * a / l2
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!(quality > 0.45, "{name}: a triangle of quality {quality}");
+        assert!(edge_length_cv(&mesh) < 0.25, "{name}: uneven edges");
+    }
+    // Finer edges, more faces (about 1/h²).
+    let (coarse, fine) = (generate::cone(0.08), generate::cone(0.04));
+    let ratio = fine.n_faces() as f64 / coarse.n_faces() as f64;
+    assert!((3.5..4.5).contains(&ratio), "{ratio}");
+}
+
+#[test]
+fn a_profile_run_either_way_gives_the_same_outward_surface() {
+    use generate::ProfilePiece::Line;
+    let down = [Line([0.0, 1.0], [1.0, 0.0]), Line([1.0, 0.0], [0.0, 0.0])];
+    let up = [Line([0.0, 0.0], [1.0, 0.0]), Line([1.0, 0.0], [0.0, 1.0])];
+    let (a, b) = (
+        generate::revolution(&down, 0.05),
+        generate::revolution(&up, 0.05),
+    );
+    assert!(volume(&a) > 0.0 && volume(&b) > 0.0);
+    assert!((volume(&a) / volume(&b) - 1.0).abs() < 0.02);
+    // The sharp rim is kept: a ring of vertices lies exactly on it.
+    let on_rim = |m: &Mesh| {
+        m.positions
+            .iter()
+            .filter(|p| p[2].abs() < 1e-12 && ((p[0].hypot(p[1])) - 1.0).abs() < 1e-12)
+            .count()
+    };
+    assert!(on_rim(&a) >= 100 && on_rim(&b) >= 100);
 }

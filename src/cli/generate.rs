@@ -24,6 +24,17 @@ pub enum Shape {
     /// A capped cylinder of radius 1 and height 2 (--n vertices around, n / π rows up the
     /// side): CAD, its smooth side two thirds of it, two sharp rims.
     Cylinder,
+    /// A cone of base radius 1 and height 1 on a flat base (--n: edges per unit length): a
+    /// curved side, an apex, a sharp rim.
+    Cone,
+    /// Two spherical caps of radius 1.5 meeting at a sharp rim of radius 1: smooth but for one
+    /// crease.
+    Lens,
+    /// A hemisphere on a cylinder (radius 1, joined smoothly) on a flat base: one sharp rim.
+    Bullet,
+    /// Two stacked cylinders (radii 1 and 0.6, height 0.8 each) with flat ends and a shoulder:
+    /// two curved sides, three planes, four sharp rims.
+    Shaft,
 }
 
 #[derive(clap::Args, Debug)]
@@ -34,7 +45,8 @@ pub struct Args {
     /// Output mesh (.obj, .off, .ply).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Grid cells per unit length (cube/sphere: per side; torus: around the tube).
+    /// Grid cells per unit length (cube/sphere: per side; torus: around the tube; cone, lens,
+    /// bullet, shaft: edges per unit length).
     #[arg(long, default_value_t = 24)]
     pub n: usize,
     /// Instead of --n, aim for about this many faces.
@@ -61,6 +73,18 @@ pub struct Args {
     pub force: bool,
 }
 
+/// The surfaces of revolution at `n` edges per unit length (`None` for the other shapes).
+fn revolved(shape: Shape, n: usize) -> Option<tvdenoise::Mesh> {
+    let edge = 1.0 / n as f64;
+    match shape {
+        Shape::Cone => Some(generate::cone(edge)),
+        Shape::Lens => Some(generate::lens(edge)),
+        Shape::Bullet => Some(generate::bullet(edge)),
+        Shape::Shaft => Some(generate::shaft(edge)),
+        _ => None,
+    }
+}
+
 pub fn run(args: Args) -> Result<()> {
     check_output(None, &args.output, args.force)?;
     let n = match (args.shape, args.faces) {
@@ -71,6 +95,11 @@ pub fn run(args: Args) -> Result<()> {
         // Side 2 n²/π faces, caps about n²/π together.
         (Shape::Cylinder, Some(f)) => {
             ((f as f64 * std::f64::consts::PI / 3.0).sqrt().round() as usize).max(6)
+        }
+        // Surfaces of revolution: faces grow as n², so scale n from a trial at n = 24.
+        (Shape::Cone | Shape::Lens | Shape::Bullet | Shape::Shaft, Some(f)) => {
+            let trial = revolved(args.shape, 24).map_or(1, |m| m.n_faces()).max(1);
+            ((24.0 * (f as f64 / trial as f64).sqrt()).round() as usize).max(2)
         }
         (_, Some(f)) => ((f as f64 / 12.0).sqrt().round() as usize).max(1),
         (_, None) => args.n,
@@ -112,6 +141,8 @@ pub fn run(args: Args) -> Result<()> {
             1.0,
             2.0,
         ),
+        Shape::Cone | Shape::Lens | Shape::Bullet | Shape::Shaft => revolved(args.shape, n.max(2))
+            .ok_or_else(|| tvdenoise::Error::param("shape", "not a surface of revolution"))?,
     };
     if !(args.jitter.is_finite() && (0.0..=1.0).contains(&args.jitter)) {
         return Err(tvdenoise::Error::param(
