@@ -184,6 +184,20 @@ pub const FEATURE_PASSES: usize = 8;
 /// all 18 Gaussian inputs of `../shared/data`, impulsive noise ≥ 2.15).
 const IMPULSIVE_RATIO: f64 = 1.8;
 
+/// Impulsive noise on a curved shape: the side's own turn per edge raises the median jump, so
+/// `mean_jump / median_jump` falls short of [`IMPULSIVE_RATIO`] (a capped cylinder of 56
+/// vertices around, 10% of its vertices moved: 1.75), but the heights tell it, the median
+/// vertex being one that did not move: [`height_noise`]'s root mean square over its median
+/// above this, with the jump ratio above [`IMPULSIVE_RATIO_WITH_HEIGHT`], is impulsive too.
+/// Measured on the inputs of README "Parameters" and `../shared/data` (373): the 323 under
+/// Gaussian noise (σ = 0.05 to 0.3, along the normals and isotropic) have a height ratio of
+/// 1.29–3.20 (over 3 only at σ = 0.05, where the creases' few vertices make the root mean
+/// square), the 50 impulsive ones 2.31–17.8 (45 of them over 3.8). Of the 373 only that
+/// cylinder changes its reading (47 of the 50 are now read as impulsive; of the three left, two
+/// have 30% of their vertices moved, and on an igea sample the median vertex moved too: 2.63).
+const IMPULSIVE_HEIGHT_RATIO: f64 = 3.8;
+const IMPULSIVE_RATIO_WITH_HEIGHT: f64 = 1.5;
+
 /// Range of x over which the printed cubics (16), (17) are used; outside it they turn over
 /// (both go negative near x = 5000), so α is extended in proportion to x and r held.
 const X_FIT_MIN: f64 = 350.0;
@@ -391,8 +405,21 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
     } else {
         0.0
     };
-    let impulsive = median_jump > 0.0 && mean_jump / median_jump > IMPULSIVE_RATIO
-        || median_jump == 0.0 && mean_jump > 0.0;
+    let jump_ratio = if median_jump > 0.0 {
+        mean_jump / median_jump
+    } else if mean_jump > 0.0 {
+        f64::INFINITY
+    } else {
+        0.0
+    };
+    let (height_median, height_rms) = stats.height_noise;
+    let height_ratio = if height_median > 0.0 {
+        height_rms / height_median
+    } else {
+        0.0
+    };
+    let impulsive = jump_ratio > IMPULSIVE_RATIO
+        || height_ratio > IMPULSIVE_HEIGHT_RATIO && jump_ratio > IMPULSIVE_RATIO_WITH_HEIGHT;
     let shape = ShapeClass {
         mean_jump,
         impulsive,

@@ -112,7 +112,11 @@ fn generate_aims_a_surface_of_revolution_at_the_faces_asked_for() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let m = tvdenoise::mesh::io::read_mesh(&out).unwrap();
         let got = m.n_faces() as f64 / faces as f64;
-        assert!((0.85..1.15).contains(&got), "{shape}: {} faces", m.n_faces());
+        assert!(
+            (0.85..1.15).contains(&got),
+            "{shape}: {} faces",
+            m.n_faces()
+        );
     }
 }
 

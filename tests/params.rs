@@ -859,3 +859,29 @@ fn isotropic_noise_gets_an_extra_pass_that_helps() {
     let out = run_default(&problem);
     assert!(!out.report.tangential_noise && out.report.output_passes == PASSES);
 }
+
+#[test]
+fn impulsive_noise_on_a_curved_side_is_read_by_the_heights() {
+    // A rod of 56 vertices around (12.2k faces), 10% of its vertices moved by σ = 0.5: the
+    // side's turn per edge (0.11) lifts the median jump, so mean / median falls under the
+    // impulsive threshold of 1.8, but the median vertex did not move and the heights' root
+    // mean square is several times their median. Gaussian noise on the same rod is not read so.
+    let clean = generate::cylinder(56, 100, 0.4, 4.0);
+    let input = noisy(&clean, 0.5, NoiseMode::Impulsive, 61);
+    let problem = Problem::new(&input, "rod").expect("problem");
+    let e = problem.estimate;
+    let jump_ratio = e.mean_jump / e.median_jump;
+    let height_ratio = e.height_noise.1 / e.height_noise.0;
+    eprintln!("impulsive rod: jump ratio {jump_ratio:.3}, height ratio {height_ratio:.2}");
+    assert!(jump_ratio < 1.8, "the jumps alone would tell: {jump_ratio}");
+    assert!(e.impulsive, "{e:?}");
+    let default = run_default(&problem);
+    let err = msae_deg(default, &input, &clean);
+    for (sigma, seed) in [(0.1, 62), (0.3, 63)] {
+        let gaussian = estimate(&noisy(&clean, sigma, NoiseMode::Normal, seed));
+        assert!(!gaussian.impulsive, "σ = {sigma}: {gaussian:?}");
+    }
+    // Read as Gaussian it got 1.77° (the CAD branch's α, 4.2× the oracle's error).
+    eprintln!("impulsive rod: {err:.3}°");
+    assert!(err < 0.8, "{err:.3}°");
+}
