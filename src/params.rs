@@ -859,6 +859,11 @@ pub fn smooth_normals(
 
 /// `rounds` rounds of `N_τ ← normalise(s_τ N_τ + Σ_e weight(e, τ') σ_e N_τ')` over the jump
 /// edges `e` of each face `τ` (`τ'` the face across `e`); a zero sum gives a zero normal.
+///
+/// The neighbours and their signed weights are laid out once, face by face in the order of
+/// [`crate::topology::Topology::jumps_of_face`] (the sums are the same, term for term), and
+/// the rounds swap two buffers: on a 1M-face mesh (igea subdivided once) the 56 rounds of
+/// [`erosion`] took 1.0–1.3 s instead of 1.6–2.5 s through the edge records (2 cores).
 fn weighted_rounds(
     topo: &crate::topology::Topology,
     areas: &[f64],
@@ -868,31 +873,64 @@ fn weighted_rounds(
 ) -> Vec<V3> {
     use rayon::prelude::*;
     let mut n = normals.to_vec();
-    for _ in 0..rounds {
-        n = (0..topo.n_faces)
+    if rounds == 0 {
+        return n;
+    }
+    let offsets = &topo.face_jump_offsets;
+    // Kept as two arrays (12 bytes an entry, not a padded 16).
+    let mut across: Vec<u32> = vec![0; topo.face_jumps.len()];
+    let mut weights: Vec<f64> = vec![0.0; topo.face_jumps.len()];
+    {
+        // Each face's slice of the layout, filled in parallel.
+        let (mut rest_g, mut rest_w): (&mut [u32], &mut [f64]) = (&mut across, &mut weights);
+        let mut slices = Vec::with_capacity(topo.n_faces);
+        for f in 0..topo.n_faces {
+            let len = (offsets[f + 1] - offsets[f]) as usize;
+            let (g, tail_g) = rest_g.split_at_mut(len);
+            let (w, tail_w) = rest_w.split_at_mut(len);
+            slices.push((g, w));
+            (rest_g, rest_w) = (tail_g, tail_w);
+        }
+        slices
             .into_par_iter()
-            .map(|f| {
-                let mut acc = [n[f][0] * areas[f], n[f][1] * areas[f], n[f][2] * areas[f]];
-                for &j in topo.jumps_of_face(f) {
+            .enumerate()
+            .for_each(|(f, (gs, ws))| {
+                for ((g_slot, w_slot), &j) in
+                    gs.iter_mut().zip(ws.iter_mut()).zip(topo.jumps_of_face(f))
+                {
                     let e = &topo.jump_edges[j as usize];
                     let g = if e.faces[0] as usize == f {
                         e.faces[1] as usize
                     } else {
                         e.faces[0] as usize
                     };
-                    let w = e.sign * weight(j, g);
+                    *g_slot = g as u32;
+                    *w_slot = e.sign * weight(j, g);
+                }
+            });
+    }
+    let mut next = vec![[0.0; 3]; n.len()];
+    for _ in 0..rounds {
+        next.par_iter_mut()
+            .with_min_len(1024)
+            .enumerate()
+            .for_each(|(f, out)| {
+                let mut acc = [n[f][0] * areas[f], n[f][1] * areas[f], n[f][2] * areas[f]];
+                let range = offsets[f] as usize..offsets[f + 1] as usize;
+                for (&g, &w) in across[range.clone()].iter().zip(&weights[range]) {
+                    let m = n[g as usize];
                     for c in 0..3 {
-                        acc[c] += w * n[g][c];
+                        acc[c] += w * m[c];
                     }
                 }
                 let l = crate::operators::norm(acc);
-                if l > 0.0 {
+                *out = if l > 0.0 {
                     [acc[0] / l, acc[1] / l, acc[2] / l]
                 } else {
                     [0.0; 3]
-                }
-            })
-            .collect();
+                };
+            });
+        std::mem::swap(&mut n, &mut next);
     }
     n
 }

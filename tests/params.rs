@@ -885,3 +885,49 @@ fn impulsive_noise_on_a_curved_side_is_read_by_the_heights() {
     eprintln!("impulsive rod: {err:.3}°");
     assert!(err < 0.8, "{err:.3}°");
 }
+
+#[test]
+fn smooth_normals_is_the_area_weighted_mean_over_each_faces_neighbours() {
+    // The reference: each round, every face's normal becomes the renormalised sum of its own
+    // times its area and each neighbour's (across a jump edge, its sign σ_e applied) times the
+    // neighbour's area, in the order of the face's jump edges; the fast layout must agree bit
+    // for bit. One face wound the other way round gives edges with σ_e = −1.
+    let mut mesh = generate::jitter(&generate::cad_part(6), 0.3, 2);
+    mesh.faces[17].swap(1, 2);
+    let t = tvdenoise::topology::Topology::new(mesh.n_vertices(), &mesh.faces);
+    let g = tvdenoise::operators::Geometry::new(&t, &mesh.positions, &mesh.faces);
+    assert!(t.jump_edges.iter().any(|e| e.sign < 0.0));
+    let mut reference = g.normals.clone();
+    for _ in 0..5 {
+        reference = (0..t.n_faces)
+            .map(|f| {
+                let n = &reference;
+                let mut acc = [
+                    n[f][0] * g.areas[f],
+                    n[f][1] * g.areas[f],
+                    n[f][2] * g.areas[f],
+                ];
+                for &j in t.jumps_of_face(f) {
+                    let e = &t.jump_edges[j as usize];
+                    let other = if e.faces[0] as usize == f {
+                        e.faces[1]
+                    } else {
+                        e.faces[0]
+                    } as usize;
+                    let w = e.sign * g.areas[other];
+                    for c in 0..3 {
+                        acc[c] += w * n[other][c];
+                    }
+                }
+                let l = (acc[0] * acc[0] + acc[1] * acc[1] + acc[2] * acc[2]).sqrt();
+                [acc[0] / l, acc[1] / l, acc[2] / l]
+            })
+            .collect();
+    }
+    let fast = params::smooth_normals(&t, &g.areas, &g.normals, 5);
+    assert_eq!(fast, reference);
+    assert_eq!(
+        params::smooth_normals(&t, &g.areas, &g.normals, 0),
+        g.normals
+    );
+}
