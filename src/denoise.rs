@@ -359,6 +359,10 @@ pub struct DenoiseReport {
     /// [`crate::params::curved_share_off_creases`] of the first pass's output (when α and r were both
     /// estimated and more than one pass was asked for).
     pub curved_share: Option<f64>,
+    /// [`crate::params::PlaneReading::plane_rms_deg`] of the same output: how far its plane
+    /// faces' normals stray from their planes' (a gently bent sheet's "planes" stray by more
+    /// than [`crate::params::PLANE_RMS_FLAT_DEG`] and are no planes).
+    pub plane_rms_deg: Option<f64>,
     /// Whether the first pass was run again with planar parameters (α and r above are those).
     pub planar_restart: bool,
     /// Whether the first pass was run again with [`crate::params::curved_parameters`] (or
@@ -544,9 +548,11 @@ pub fn run(
     // estimated, the first pass is run again from the input with them.
     if opts.passes >= 2 && opts.alpha.is_none() && opts.r.is_none() {
         let geometry = Geometry::new(&problem.topology, &positions, &problem.faces);
-        let share = crate::params::curved_share_off_creases(&problem.topology, &geometry);
-        let q = crate::params::planarity(share);
+        let planes = crate::params::planes_off_creases(&problem.topology, &geometry);
+        let share = planes.curved_share;
+        let q = crate::params::planarity_of(planes);
         report.curved_share = Some(share);
+        report.plane_rms_deg = Some(planes.plane_rms_deg);
         if q > 0.0 {
             (alpha, r) = crate::params::planar_parameters(alpha, r, q);
             report.alpha = alpha;

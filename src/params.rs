@@ -1052,6 +1052,23 @@ pub const CREASE_BAND_DEG: f64 = 20.0;
 /// crease faces and one ring around them) cubes and blocks read at most 1.7% and the part 7.5%
 /// or more. A curved patch's faces meet their neighbours at a few degrees and stay in.
 pub fn curved_share_off_creases(topo: &Topology, geometry: &Geometry) -> f64 {
+    planes_off_creases(topo, geometry).curved_share
+}
+
+/// What [`planes_off_creases`] reads on a first pass's output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlaneReading {
+    /// [`curved_share_off_creases`].
+    pub curved_share: f64,
+    /// The root mean square angle (degrees, area-weighted) of the faces taken for planes about
+    /// their plane's direction: 0.4° to 1.7° on shapes of planes, where the first
+    /// pass has flattened them, 2.4° and more where the "planes" are bands of a gently curved
+    /// surface whose normals sweep the whole 5° window ([`PLANE_ANGLE_DEG`]). 0 with no plane.
+    pub plane_rms_deg: f64,
+}
+
+/// [`curved_share_off_creases`] and the [`PlaneReading::plane_rms_deg`] of the same planes.
+pub fn planes_off_creases(topo: &Topology, geometry: &Geometry) -> PlaneReading {
     let band = crease_band(topo, &crate::operators::jump(topo, &geometry.normals));
     let areas: Vec<f64> = geometry
         .areas
@@ -1059,7 +1076,7 @@ pub fn curved_share_off_creases(topo: &Topology, geometry: &Geometry) -> f64 {
         .zip(&band)
         .map(|(&s, &c)| if c { 0.0 } else { s })
         .collect();
-    curved_share_in(Some(topo), &areas, &geometry.normals)
+    read_planes(Some(topo), &areas, &geometry.normals)
 }
 
 /// The faces of the crease bands that [`curved_share_off_creases`] leaves out: those with a
@@ -1207,6 +1224,29 @@ pub fn planarity(curved_share: f64) -> f64 {
     1.0 - ramp(curved_share, PLANAR_SHARE_FLAT, PLANAR_SHARE_CURVED)
 }
 
+/// [`PlaneReading::plane_rms_deg`] up to which the planes of a first pass's output are flat
+/// (fully so below [`PLANE_RMS_FLAT_DEG`], not at all from [`PLANE_RMS_CURVED_DEG`]).
+/// Measured on the first outputs of the 33 inputs of README "Parameters" that take the planar
+/// restart (cubes, blocks, boxes, irregular cubes, σ = 0.05–0.3, all noise modes; of 373):
+/// 0.44–1.70° (the most on a coarse cube12 / cube14 at σ = 0.2 / 0.3), a flat sheet 0.49–0.71°;
+/// open sheets bent by 30° and 60°
+/// about one axis: 2.43° and 2.80° (their planar restart cut them into facets: 3.2× and 4.5×
+/// the oracle's error).
+pub const PLANE_RMS_FLAT_DEG: f64 = 1.9;
+pub const PLANE_RMS_CURVED_DEG: f64 = 2.3;
+
+/// How planar a first pass's output is, from its [`PlaneReading`]: [`planarity`] of the
+/// curved share, times how flat the planes are ([`PLANE_RMS_FLAT_DEG`]).
+pub fn planarity_of(reading: PlaneReading) -> f64 {
+    planarity(reading.curved_share)
+        * (1.0
+            - ramp(
+                reading.plane_rms_deg,
+                PLANE_RMS_FLAT_DEG,
+                PLANE_RMS_CURVED_DEG,
+            ))
+}
+
 /// α and r moved (log scale) towards [`PLANAR_ALPHA_FACTOR`] α, [`R_PLANAR`] by `planarity`.
 pub fn planar_parameters(alpha: f64, r: f64, planarity: f64) -> (f64, f64) {
     let q = planarity.clamp(0.0, 1.0);
@@ -1253,17 +1293,21 @@ pub const PLANE_MAX_COUNT: usize = 32;
 /// a curved patch ≈ its curved share, an organic shape ≈ 1. Parallel planes count as one
 /// direction, which is what the shrinkage sees too.
 pub fn curved_share(areas: &[f64], n: &[V3]) -> f64 {
-    curved_share_in(None, areas, n)
+    read_planes(None, areas, n).curved_share
 }
 
-/// [`curved_share`], and with `topo` the strips left out of the planes: a direction whose
+/// [`curved_share`] (with the planes' [`PlaneReading::plane_rms_deg`]), and with `topo` the
+/// strips left out of the planes: a direction whose
 /// faces have more than [`PLANE_STRIP_MAX`] of their edges on other counted faces (a zero
 /// area is not counted) is no plane but a strip of a curved surface; its faces stay out of
 /// later directions and count as curved.
-fn curved_share_in(topo: Option<&Topology>, areas: &[f64], n: &[V3]) -> f64 {
+fn read_planes(topo: Option<&Topology>, areas: &[f64], n: &[V3]) -> PlaneReading {
     let total: f64 = areas.iter().filter(|a| **a > 0.0).sum();
     if total <= 0.0 {
-        return 1.0;
+        return PlaneReading {
+            curved_share: 1.0,
+            plane_rms_deg: 0.0,
+        };
     }
     let cos_in = PLANE_ANGLE_DEG.to_radians().cos();
     let cos_refine = (2.0 * PLANE_ANGLE_DEG).to_radians().cos();
@@ -1289,6 +1333,8 @@ fn curved_share_in(topo: Option<&Topology>, areas: &[f64], n: &[V3]) -> f64 {
         }
     };
     let mut planar = 0.0;
+    // Σ area · angle² over the faces of the counted planes.
+    let mut squared_angles = 0.0;
     for _ in 0..PLANE_MAX_COUNT {
         let mut bins = vec![0.0f64; 6 * SPREAD_BINS * SPREAD_BINS];
         for ((&a, v), _) in areas.iter().zip(n).zip(&free).filter(|(_, &f)| f) {
@@ -1329,10 +1375,24 @@ fn curved_share_in(topo: Option<&Topology>, areas: &[f64], n: &[V3]) -> f64 {
         }
         if !topo.is_some_and(|t| strip_fraction(t, areas, &on_plane) > PLANE_STRIP_MAX) {
             planar += share;
+            squared_angles += areas
+                .iter()
+                .zip(n)
+                .zip(&on_plane)
+                .filter(|(_, &p)| p)
+                .map(|((&a, v), _)| a * dot(*v, d).clamp(-1.0, 1.0).acos().powi(2))
+                .sum::<f64>();
         }
         if share < PLANE_MIN_SHARE * total {
             break;
         }
     }
-    (1.0 - planar / total).clamp(0.0, 1.0)
+    PlaneReading {
+        curved_share: (1.0 - planar / total).clamp(0.0, 1.0),
+        plane_rms_deg: if planar > 0.0 {
+            (squared_angles / planar).sqrt().to_degrees()
+        } else {
+            0.0
+        },
+    }
 }

@@ -931,3 +931,75 @@ fn smooth_normals_is_the_area_weighted_mean_over_each_faces_neighbours() {
         g.normals
     );
 }
+
+/// An open `n` × `n` grid of squares (two triangles each) over the unit square, mapped by `f`.
+fn sheet(n: usize, f: impl Fn(f64, f64) -> [f64; 3]) -> Mesh {
+    let mut positions = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            positions.push(f(i as f64 / n as f64, j as f64 / n as f64));
+        }
+    }
+    let mut faces = Vec::new();
+    let row = (n + 1) as u32;
+    for j in 0..n as u32 {
+        for i in 0..n as u32 {
+            let (a, b, c, d) = (
+                j * row + i,
+                j * row + i + 1,
+                (j + 1) * row + i,
+                (j + 1) * row + i + 1,
+            );
+            if (i + j) % 2 == 1 {
+                faces.extend([[a, b, d], [a, d, c]]);
+            } else {
+                faces.extend([[a, b, c], [b, d, c]]);
+            }
+        }
+    }
+    Mesh::new(positions, faces)
+}
+
+#[test]
+fn a_gently_bent_sheet_is_not_taken_for_planes() {
+    // A sheet bent by 30° about one axis (80 × 80 squares, 12.8k faces) under σ = 0.2: its
+    // normals sweep one arc, so 5° windows of it hold wide bands that pass for planes and the
+    // curved share reads 0; but the bands' normals fill their windows (2.5° RMS about their
+    // direction against at most 1.7° on the shapes of planes), and the planar restart, which
+    // cut it into facets, is not taken. A flat sheet still is.
+    let bend = 30f64.to_radians();
+    let radius = 2.0 / bend;
+    let clean = sheet(80, |u, v| {
+        let a = (u - 0.5) * bend;
+        [radius * a.sin(), v, radius * a.cos()]
+    });
+    let input = noisy(&clean, 0.2, NoiseMode::Normal, 1);
+    let problem = Problem::new(&input, "bent sheet").expect("problem");
+    let default = run_default(&problem);
+    let rms = default.report.plane_rms_deg.expect("plane rms");
+    eprintln!(
+        "bent sheet: curved share {:?}, plane rms {rms:.3}°",
+        default.report.curved_share
+    );
+    assert!(rms > params::PLANE_RMS_CURVED_DEG, "{rms}");
+    assert!(!default.report.planar_restart, "{:?}", default.report);
+    // The planar parameters, as the restart would have run them.
+    let (a, r) = params::planar_parameters(problem.estimate.alpha, problem.estimate.r, 1.0);
+    let planar_opts = tvdenoise::denoise::DenoiseOptions {
+        alpha: Some(a),
+        r: Some(r),
+        passes: 3,
+        eps: params::planar_eps(1e-5, 1.0),
+        ..Default::default()
+    };
+    let planar = tvdenoise::denoise::run(&problem, &planar_opts, None, &mut |_| {}).expect("run");
+    let err = |d| msae_deg(d, &input, &clean);
+    let (rule, faceted) = (err(default), err(planar));
+    eprintln!("bent sheet: {rule:.3}° against the planar parameters' {faceted:.3}°");
+    assert!(rule < 0.7 * faceted, "{rule:.3}° vs {faceted:.3}°");
+    let flat = sheet(80, |u, v| [u, v, 0.0]);
+    let input = noisy(&flat, 0.2, NoiseMode::Normal, 1);
+    let flat_run = run_default(&Problem::new(&input, "flat sheet").expect("problem"));
+    assert!(flat_run.report.planar_restart, "{:?}", flat_run.report);
+    assert!(flat_run.report.plane_rms_deg.expect("rms") < params::PLANE_RMS_FLAT_DEG);
+}

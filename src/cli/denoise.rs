@@ -271,6 +271,13 @@ fn print_summary(s: &Summary) {
                     tvdenoise::params::CREASE_BAND_DEG,
                     if r.curved_retry { ", second try" } else { "" }
                 )
+            } else if c < tvdenoise::params::PLANAR_SHARE_CURVED
+                && r.plane_rms_deg.is_some_and(|d| d > tvdenoise::params::PLANE_RMS_FLAT_DEG)
+            {
+                format!(
+                    ": its planes' normals stray {:.2} deg (RMS) from their directions, so they are bands of a gently curved surface and no planar restart was made",
+                    r.plane_rms_deg.unwrap_or(0.0)
+                )
             } else {
                 String::new()
             }
