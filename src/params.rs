@@ -1061,9 +1061,9 @@ pub struct PlaneReading {
     /// [`curved_share_off_creases`].
     pub curved_share: f64,
     /// The root mean square angle (degrees, area-weighted) of the faces taken for planes about
-    /// their plane's direction: 0.4° to 1.7° on shapes of planes, where the first
-    /// pass has flattened them, 2.4° and more where the "planes" are bands of a gently curved
-    /// surface whose normals sweep the whole 5° window ([`PLANE_ANGLE_DEG`]). 0 with no plane.
+    /// their plane's direction: 0.4° to 1.7° on shapes of planes, where the first pass has
+    /// flattened them, 2.4° and more where the "planes" are bands of a gently curved surface
+    /// whose normals sweep the whole 5° window ([`PLANE_ANGLE_DEG`]). 0 with no plane.
     pub plane_rms_deg: f64,
 }
 
@@ -1228,10 +1228,9 @@ pub fn planarity(curved_share: f64) -> f64 {
 /// (fully so below [`PLANE_RMS_FLAT_DEG`], not at all from [`PLANE_RMS_CURVED_DEG`]).
 /// Measured on the first outputs of the 33 inputs of README "Parameters" that take the planar
 /// restart (cubes, blocks, boxes, irregular cubes, σ = 0.05–0.3, all noise modes; of 373):
-/// 0.44–1.70° (the most on a coarse cube12 / cube14 at σ = 0.2 / 0.3), a flat sheet 0.49–0.71°;
-/// open sheets bent by 30° and 60°
-/// about one axis: 2.43° and 2.80° (their planar restart cut them into facets: 3.2× and 4.5×
-/// the oracle's error).
+/// 0.44–1.70° (the most on a coarse cube12 / cube14 at σ = 0.2 / 0.3), a flat sheet
+/// 0.49–0.71°; open sheets bent by 30° and 60° about one axis: 2.43° and 2.80° (their planar
+/// restart cut them into facets: 3.2× and 4.5× the oracle's error).
 pub const PLANE_RMS_FLAT_DEG: f64 = 1.9;
 pub const PLANE_RMS_CURVED_DEG: f64 = 2.3;
 
@@ -1297,10 +1296,9 @@ pub fn curved_share(areas: &[f64], n: &[V3]) -> f64 {
 }
 
 /// [`curved_share`] (with the planes' [`PlaneReading::plane_rms_deg`]), and with `topo` the
-/// strips left out of the planes: a direction whose
-/// faces have more than [`PLANE_STRIP_MAX`] of their edges on other counted faces (a zero
-/// area is not counted) is no plane but a strip of a curved surface; its faces stay out of
-/// later directions and count as curved.
+/// strips left out of the planes: a direction whose faces have more than [`PLANE_STRIP_MAX`]
+/// of their edges on other counted faces (a zero area is not counted) is no plane but a strip
+/// of a curved surface; its faces stay out of later directions and count as curved.
 fn read_planes(topo: Option<&Topology>, areas: &[f64], n: &[V3]) -> PlaneReading {
     let total: f64 = areas.iter().filter(|a| **a > 0.0).sum();
     if total <= 0.0 {
