@@ -12,6 +12,15 @@ fn geometry(m: &Mesh) -> (Topology, Geometry) {
     (t, g)
 }
 
+/// The squared lengths of face `f`'s three edges.
+fn squared_edge_lengths(m: &Mesh, f: &[u32; 3]) -> [f64; 3] {
+    let p = f.map(|v| m.positions[v as usize]);
+    [0, 1, 2].map(|k| {
+        let (u, w) = (p[k], p[(k + 1) % 3]);
+        (u[0] - w[0]).powi(2) + (u[1] - w[1]).powi(2) + (u[2] - w[2]).powi(2)
+    })
+}
+
 fn edge_length_cv(m: &Mesh) -> f64 {
     let mut l = Vec::new();
     for f in &m.faces {
@@ -122,12 +131,8 @@ fn the_cylinder_is_closed_oriented_and_free_of_slivers() {
         .iter()
         .zip(&g.areas)
         .map(|(f, a)| {
-            let p = f.map(|v| mesh.positions[v as usize]);
-            let l = (0..3)
-                .map(|k| {
-                    let (u, w) = (p[k], p[(k + 1) % 3]);
-                    (u[0] - w[0]).powi(2) + (u[1] - w[1]).powi(2) + (u[2] - w[2]).powi(2)
-                })
+            let l = squared_edge_lengths(&mesh, f)
+                .into_iter()
                 .fold(0.0, f64::max);
             l / (a * 4.0 / 3f64.sqrt())
         })
@@ -240,13 +245,7 @@ fn the_surfaces_of_revolution_are_closed_outward_and_well_shaped() {
             .iter()
             .zip(&g.areas)
             .map(|(f, a)| {
-                let p = f.map(|v| mesh.positions[v as usize]);
-                let l2: f64 = (0..3)
-                    .map(|k| {
-                        let (u, w) = (p[k], p[(k + 1) % 3]);
-                        (u[0] - w[0]).powi(2) + (u[1] - w[1]).powi(2) + (u[2] - w[2]).powi(2)
-                    })
-                    .sum();
+                let l2: f64 = squared_edge_lengths(&mesh, f).iter().sum();
                 4.0 * 3f64.sqrt() * a / l2
             })
             .fold(f64::INFINITY, f64::min);
