@@ -877,38 +877,22 @@ fn weighted_rounds(
         return n;
     }
     let offsets = &topo.face_jump_offsets;
-    // Kept as two arrays (12 bytes an entry, not a padded 16).
-    let mut across: Vec<u32> = vec![0; topo.face_jumps.len()];
-    let mut weights: Vec<f64> = vec![0.0; topo.face_jumps.len()];
-    {
-        // Each face's slice of the layout, filled in parallel.
-        let (mut rest_g, mut rest_w): (&mut [u32], &mut [f64]) = (&mut across, &mut weights);
-        let mut slices = Vec::with_capacity(topo.n_faces);
-        for f in 0..topo.n_faces {
-            let len = (offsets[f + 1] - offsets[f]) as usize;
-            let (g, tail_g) = rest_g.split_at_mut(len);
-            let (w, tail_w) = rest_w.split_at_mut(len);
-            slices.push((g, w));
-            (rest_g, rest_w) = (tail_g, tail_w);
-        }
-        slices
-            .into_par_iter()
-            .enumerate()
-            .for_each(|(f, (gs, ws))| {
-                for ((g_slot, w_slot), &j) in
-                    gs.iter_mut().zip(ws.iter_mut()).zip(topo.jumps_of_face(f))
-                {
-                    let e = &topo.jump_edges[j as usize];
-                    let g = if e.faces[0] as usize == f {
-                        e.faces[1] as usize
-                    } else {
-                        e.faces[0] as usize
-                    };
-                    *g_slot = g as u32;
-                    *w_slot = e.sign * weight(j, g);
-                }
-            });
-    }
+    // Kept as two arrays (12 bytes an entry, not a padded 16); rayon keeps the faces' order.
+    let (across, weights): (Vec<u32>, Vec<f64>) = (0..topo.n_faces)
+        .into_par_iter()
+        .flat_map_iter(|f| {
+            let weight = &weight;
+            topo.jumps_of_face(f).iter().map(move |&j| {
+                let e = &topo.jump_edges[j as usize];
+                let g = if e.faces[0] as usize == f {
+                    e.faces[1] as usize
+                } else {
+                    e.faces[0] as usize
+                };
+                (g as u32, e.sign * weight(j, g))
+            })
+        })
+        .unzip();
     let mut next = vec![[0.0; 3]; n.len()];
     for _ in 0..rounds {
         next.par_iter_mut()
