@@ -181,31 +181,7 @@ impl Problem {
     /// [`Problem::new`], choosing whether folded input normals are turned back (`false`: the
     /// paper's method exactly).
     pub fn with_fold_orientation(mesh: &Mesh, context: &str, orient_folds: bool) -> Result<Self> {
-        if mesh.faces.is_empty() {
-            return Err(Error::invalid_mesh(
-                context,
-                "the mesh has no faces: nothing to denoise",
-            ));
-        }
-        let nv = mesh.positions.len();
-        for (i, f) in mesh.faces.iter().enumerate() {
-            if let Some(&v) = f.iter().find(|&&v| v as usize >= nv) {
-                return Err(Error::invalid_mesh(
-                    context,
-                    format!("face {i} uses vertex {v}, but there are only {nv} vertices"),
-                ));
-            }
-        }
-        if let Some(i) = mesh
-            .positions
-            .iter()
-            .position(|p| p.iter().any(|c| !c.is_finite()))
-        {
-            return Err(Error::invalid_mesh(
-                context,
-                format!("vertex {i} has a non-finite coordinate"),
-            ));
-        }
+        check_mesh(mesh, context)?;
         let (lo, hi) = mesh.bounding_box();
         let normalization = Normalization::from_bbox(lo, hi);
         let positions: Vec<V3> = mesh
@@ -213,7 +189,7 @@ impl Problem {
             .iter()
             .map(|&p| normalization.forward(p))
             .collect();
-        let mut topology = Topology::new(nv, &mesh.faces);
+        let mut topology = Topology::new(mesh.positions.len(), &mesh.faces);
         let geometry = Geometry::new(&topology, &positions, &mesh.faces);
         if geometry.n_degenerate_faces == mesh.faces.len() {
             return Err(Error::invalid_mesh(
@@ -324,6 +300,37 @@ impl Problem {
     }
 }
 
+/// The checks every mesh passes before it is prepared: it has faces, its faces name existing
+/// vertices, and its coordinates are finite. `context` (usually the file name) prefixes errors.
+pub(crate) fn check_mesh(mesh: &Mesh, context: &str) -> Result<()> {
+    if mesh.faces.is_empty() {
+        return Err(Error::invalid_mesh(
+            context,
+            "the mesh has no faces: nothing to denoise",
+        ));
+    }
+    let nv = mesh.positions.len();
+    for (i, f) in mesh.faces.iter().enumerate() {
+        if let Some(&v) = f.iter().find(|&&v| v as usize >= nv) {
+            return Err(Error::invalid_mesh(
+                context,
+                format!("face {i} uses vertex {v}, but there are only {nv} vertices"),
+            ));
+        }
+    }
+    if let Some(i) = mesh
+        .positions
+        .iter()
+        .position(|p| p.iter().any(|c| !c.is_finite()))
+    {
+        return Err(Error::invalid_mesh(
+            context,
+            format!("vertex {i} has a non-finite coordinate"),
+        ));
+    }
+    Ok(())
+}
+
 /// What a run did, for the summary line and `--json`.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct DenoiseReport {
@@ -424,6 +431,9 @@ pub struct DenoiseReport {
     pub n_folded_input: usize,
     /// What the fold repair after the vertex update did.
     pub fold_repair: Option<crate::vertex_update::FoldRepair>,
+    /// The parts denoised apart ([`crate::parts`]), in the order of their first faces; empty
+    /// when the whole mesh was one problem.
+    pub parts: Vec<crate::parts::PartSummary>,
 }
 
 /// The result of a run: the denoised positions (input frame), the filtered normals and the
@@ -459,8 +469,8 @@ impl Denoised {
 /// assert_eq!(out.n_vertices(), 4);
 /// ```
 pub fn denoise(mesh: &Mesh, opts: &DenoiseOptions) -> Result<Mesh> {
-    let problem = Problem::new(mesh, "mesh")?;
-    let out = run(&problem, opts, None, &mut |_| {})?;
+    let prepared = crate::parts::Prepared::new(mesh, "mesh", opts)?;
+    let out = prepared.run(opts, None, &mut |_| {})?;
     Ok(out.into_mesh(mesh))
 }
 

@@ -27,6 +27,7 @@ pub mod metrics;
 pub mod noise;
 pub mod operators;
 pub mod params;
+pub mod parts;
 pub mod render;
 pub mod report;
 pub mod resources;

@@ -266,3 +266,45 @@ fn count_components(n_faces: usize, jumps: &[JumpEdge]) -> usize {
         .filter(|&f| find(&mut parent, f) == f)
         .count()
 }
+
+/// The parts of a mesh: its faces grouped by shared vertices (two faces are in one part when
+/// a chain of faces, each sharing a vertex with the next, joins them). Returns each face's
+/// part, numbered in the order of the parts' first faces, and the number of parts.
+///
+/// Parts share nothing that the method couples: no edge (the TV term), no vertex (the vertex
+/// update), so each can be denoised alone ([`crate::parts`]). Faces joined only through a
+/// vertex, which [`Topology::n_components`] counts apart, are one part here.
+pub fn vertex_parts(n_vertices: usize, faces: &[[u32; 3]]) -> (Vec<u32>, usize) {
+    let mut parent: Vec<u32> = (0..n_vertices as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x
+    }
+    for f in faces {
+        let a = find(&mut parent, f[0]);
+        for &v in &f[1..] {
+            let b = find(&mut parent, v);
+            if a != b {
+                // Keep `a` a root: it is the face's first vertex's.
+                parent[b as usize] = a;
+            }
+        }
+    }
+    let mut label = vec![u32::MAX; n_vertices];
+    let mut n_parts = 0u32;
+    let parts = faces
+        .iter()
+        .map(|f| {
+            let root = find(&mut parent, f[0]) as usize;
+            if label[root] == u32::MAX {
+                label[root] = n_parts;
+                n_parts += 1;
+            }
+            label[root]
+        })
+        .collect();
+    (parts, n_parts as usize)
+}

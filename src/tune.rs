@@ -7,10 +7,11 @@
 //! shares the prepared [`Problem`] (topology, geometry), so extra memory per concurrent
 //! run is the ALM state only.
 
-use crate::denoise::{run, DenoiseOptions, Problem};
+use crate::denoise::{run, DenoiseOptions, Denoised, Problem};
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
 use crate::metrics;
+use crate::parts::Prepared;
 use rayon::prelude::*;
 
 /// What the search minimises.
@@ -100,6 +101,11 @@ fn evaluate_options(
     metric: TuneMetric,
 ) -> Result<Sample> {
     let done = run(problem, opts, None, &mut |_| {})?;
+    sample_of(done, noisy, clean, metric)
+}
+
+/// The sample of one finished run.
+fn sample_of(done: Denoised, noisy: &Mesh, clean: &Mesh, metric: TuneMetric) -> Result<Sample> {
     let (alpha, r, eps, passes) = (
         done.report.alpha,
         done.report.r,
@@ -144,7 +150,6 @@ pub fn tune(
             format!("must be 1 to 6, got {radius}"),
         ));
     }
-    let problem = Problem::new(noisy, "noisy")?;
     // The default is what `denoise` does with α and r left open (the rule, then its planar,
     // plain and curved checks); the search is centred on the α and r it used.
     let open = DenoiseOptions {
@@ -152,7 +157,19 @@ pub fn tune(
         r: None,
         ..base.clone()
     };
-    let default = evaluate_options(&problem, noisy, clean, &open, metric)?;
+    // A mesh of several large parts gives each its own default (`crate::parts`); the search
+    // is over one α and r for all of them, centred on the largest part's.
+    let (problem, default) = match Prepared::new(noisy, "noisy", &open)? {
+        Prepared::Whole(problem) => {
+            let default = evaluate_options(&problem, noisy, clean, &open, metric)?;
+            (*problem, default)
+        }
+        parts => {
+            let default = sample_of(parts.run(&open, None, &mut |_| {})?, noisy, clean, metric)?;
+            drop(parts);
+            (Problem::new(noisy, "noisy")?, default)
+        }
+    };
     // The search runs the passes the default ended with: its ε (lower after a planar
     // restart) and its number of passes (one more for planes or tangential noise).
     let base = &DenoiseOptions {

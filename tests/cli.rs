@@ -275,3 +275,66 @@ fn jitter_writes_an_irregular_copy_and_refuses_bad_requests() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("no-such-input.obj"));
     assert_eq!(std::fs::read(&out).unwrap(), before);
 }
+
+#[test]
+fn a_file_of_two_objects_is_denoised_part_by_part_and_says_so() {
+    use tvdenoise::mesh::io::{write_mesh, WriteOptions};
+    let (sphere, cube) = (
+        tvdenoise::generate::sphere(12),
+        tvdenoise::generate::cube(10),
+    );
+    let mut positions = sphere.positions.clone();
+    positions.extend(cube.positions.iter().map(|p| [p[0] + 3.0, p[1], p[2]]));
+    let off = sphere.n_vertices() as u32;
+    let mut faces = sphere.faces.clone();
+    faces.extend(cube.faces.iter().map(|f| f.map(|v| v + off)));
+    let clean = tvdenoise::Mesh::new(positions, faces);
+    let noisy = tvdenoise::noise::add_noise(
+        &clean,
+        &tvdenoise::noise::NoiseOptions {
+            sigma: 0.2,
+            mode: tvdenoise::noise::NoiseMode::Normal,
+            fraction: 0.1,
+            seed: 3,
+        },
+    )
+    .unwrap();
+    let (input, out) = (tmp("two_noisy.obj"), tmp("two_out.obj"));
+    write_mesh(
+        &input,
+        &noisy,
+        &WriteOptions {
+            force: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let _ = std::fs::remove_file(&out);
+    let o = bin()
+        .args(["denoise", "--json", "-o"])
+        .arg(&out)
+        .arg(&input)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let parts = v["parts"].as_array().unwrap();
+    assert_eq!(parts.len(), 2);
+    assert_eq!(parts[0]["n_faces"], sphere.faces.len());
+    assert_eq!(parts[1]["n_faces"], cube.faces.len());
+    assert_eq!(v["n_faces"], noisy.faces.len());
+    assert_eq!(v["n_components"], 2);
+    let o = bin()
+        .args(["denoise", "--force", "-o"])
+        .arg(&out)
+        .arg(&input)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("parts: 2 denoised apart")
+            && text.contains("part 1: 1728 faces, smooth")
+            && text.contains("part 2: 1200 faces, piecewise-flat"),
+        "{text}"
+    );
+}

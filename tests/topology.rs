@@ -63,3 +63,30 @@ fn collapsed_faces_make_no_self_edges() {
     assert_eq!(t.n_collapsed_faces, 1);
     assert!(t.edges.iter().all(|e| e[0] != e[1]));
 }
+
+#[test]
+fn parts_join_faces_through_shared_vertices_and_are_numbered_by_first_face() {
+    // Faces 0 and 2 share only vertex 2 (two components through edges, one part); face 1 is
+    // apart; vertex 7 is in no face.
+    let faces = [[0, 1, 2], [4, 5, 6], [2, 3, 8]];
+    let (parts, n) = tvdenoise::topology::vertex_parts(9, &faces);
+    assert_eq!(n, 2);
+    assert_eq!(parts, vec![0, 1, 0]);
+    let t = Topology::new(9, &faces);
+    assert_eq!(t.n_components, 3);
+    // A cube and a sphere side by side: two parts, each face in its own.
+    let cube = generate::cube(3);
+    let sphere = generate::sphere(3);
+    let off = cube.n_vertices() as u32;
+    let mut all = sphere
+        .faces
+        .iter()
+        .map(|f| f.map(|v| v + off))
+        .collect::<Vec<_>>();
+    all.splice(0..0, cube.faces.iter().copied());
+    let (parts, n) =
+        tvdenoise::topology::vertex_parts(cube.n_vertices() + sphere.n_vertices(), &all);
+    assert_eq!(n, 2);
+    assert!(parts[..cube.faces.len()].iter().all(|&p| p == 0));
+    assert!(parts[cube.faces.len()..].iter().all(|&p| p == 1));
+}

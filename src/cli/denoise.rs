@@ -3,10 +3,11 @@
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
 use std::time::Instant;
-use tvdenoise::denoise::{run as run_denoiser, Backend, DenoiseOptions, Problem};
+use tvdenoise::denoise::{Backend, DenoiseOptions};
 use tvdenoise::mesh::io::{
     check_output, install_interrupt_cleanup, read_mesh, write_mesh, WriteOptions,
 };
+use tvdenoise::parts::Prepared;
 use tvdenoise::resources;
 use tvdenoise::solver::SolverKind;
 use tvdenoise::{Error, Result};
@@ -158,7 +159,7 @@ pub fn run(args: Args) -> Result<()> {
 
     let t = Instant::now();
     let context = args.input.display().to_string();
-    let problem = Problem::with_fold_orientation(&mesh, &context, opts.repair_folds)?;
+    let prepared = Prepared::new(&mesh, &context, &opts)?;
     let prepare_seconds = t.elapsed().as_secs_f64();
 
     let bar = ProgressBar::with_draw_target(
@@ -179,7 +180,7 @@ pub fn run(args: Args) -> Result<()> {
             shown = true;
         }
     };
-    let mut out = run_denoiser(&problem, &opts, None, &mut progress)?;
+    let mut out = prepared.run(&opts, None, &mut progress)?;
     bar.finish_and_clear();
     out.report.prepare_seconds = prepare_seconds;
 
@@ -303,6 +304,35 @@ fn print_summary(s: &Summary) {
             tvdenoise::params::TANGENTIAL_NOISE_RATIO,
             r.output_passes
         );
+    }
+    if !r.parts.is_empty() {
+        println!(
+            "parts: {} denoised apart, each with its own parameters (the lines above are the largest's):",
+            r.parts.len()
+        );
+        for (k, p) in r.parts.iter().enumerate() {
+            let restart = [
+                (p.planar_restart, ", planar restart"),
+                (p.curved_restart, ", curved restart"),
+                (p.plain_restart, ", plain restart"),
+            ]
+            .iter()
+            .filter(|(on, _)| *on)
+            .map(|(_, s)| *s)
+            .collect::<String>();
+            println!(
+                "  part {}: {} faces, {}{}, alpha = {:.4}, r = {:.4}{restart}, {} passes, {} ALM iterations{}",
+                k + 1,
+                p.n_faces,
+                p.surface,
+                if p.impulsive { ", impulsive noise" } else { "" },
+                p.alpha,
+                p.r,
+                p.output_passes,
+                p.iterations,
+                if p.converged { "" } else { " (iteration cap)" }
+            );
+        }
     }
     println!("backend: {}, solver: {}", r.backend, r.solver);
     println!(
