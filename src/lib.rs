@@ -15,6 +15,9 @@
 //! ([`params::TANGENTIAL_EXTRA_PASSES`]); none of this is in the paper, and
 //! `passes: 1` with α and r given is its method.
 //!
+//! A mesh of several separate parts is denoised part by part when α and r are left to the
+//! rule, each part with the parameters read on it alone ([`parts`]).
+//!
 //! The CPU path (f64) is the reference; [`gpu`] runs the same iteration in WGSL compute
 //! shaders through `wgpu`.
 pub mod denoise;

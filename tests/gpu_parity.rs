@@ -223,3 +223,64 @@ fn parity_planar_restart() {
     eprintln!("planar restart: MSAE cpu {c:.4} deg, gpu {g:.4} deg");
     assert!(c < 0.8 && (g - c).abs() < 0.05 * c, "cpu {c} gpu {g}");
 }
+
+/// A mesh of two parts on the GPU: a sphere beside a cube, each part run with its own
+/// parameters on one device; the two backends read the same parts and parameters and agree
+/// (MSAE within 5%).
+#[test]
+fn parity_parts() {
+    use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
+    use tvdenoise::parts::Prepared;
+    let Some(ctx) = context_for_tests("gpu_parity parts") else {
+        return;
+    };
+    let (sphere, cube) = (
+        tvdenoise::generate::sphere(12),
+        tvdenoise::generate::cube(20),
+    );
+    let mut positions = sphere.positions.clone();
+    positions.extend(cube.positions.iter().map(|p| [p[0] + 3.0, p[1], p[2]]));
+    let off = sphere.n_vertices() as u32;
+    let mut faces = sphere.faces.clone();
+    faces.extend(cube.faces.iter().map(|f| f.map(|v| v + off)));
+    let clean = Mesh::new(positions, faces);
+    let noisy = add_noise(
+        &clean,
+        &NoiseOptions {
+            sigma: 0.2,
+            mode: NoiseMode::Normal,
+            fraction: 1.0,
+            seed: 4,
+        },
+    )
+    .unwrap();
+    let opts = |backend| DenoiseOptions {
+        backend,
+        ..DenoiseOptions::default()
+    };
+    let prepared = Prepared::new(&noisy, "sphere and cube", &opts(Backend::Cpu)).unwrap();
+    assert_eq!(prepared.n_parts(), 2);
+    let cpu = prepared
+        .run(&opts(Backend::Cpu), None, &mut |_| {})
+        .unwrap();
+    let gpu = prepared
+        .run(&opts(Backend::Gpu), Some(&ctx), &mut |_| {})
+        .unwrap();
+    assert!(
+        gpu.report.backend.starts_with("gpu"),
+        "{}",
+        gpu.report.backend
+    );
+    for (c, g) in cpu.report.parts.iter().zip(&gpu.report.parts) {
+        eprintln!("parts: cpu {c:?}\n       gpu {g:?}");
+        assert_eq!(c.surface, g.surface);
+        assert_eq!(c.planar_restart, g.planar_restart);
+        assert!((c.alpha / g.alpha - 1.0).abs() < 1e-12 && (c.r / g.r - 1.0).abs() < 1e-12);
+    }
+    let (c, g) = (
+        msae_deg(&cpu.into_mesh(&noisy), &clean),
+        msae_deg(&gpu.into_mesh(&noisy), &clean),
+    );
+    eprintln!("parts: MSAE cpu {c:.4} deg, gpu {g:.4} deg");
+    assert!(c < 1.5 && (g - c).abs() < 0.05 * c, "cpu {c} gpu {g}");
+}
