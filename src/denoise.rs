@@ -370,6 +370,9 @@ pub struct DenoiseReport {
     /// faces' normals stray from their planes' (a gently bent sheet's "planes" stray by more
     /// than [`crate::params::PLANE_RMS_FLAT_DEG`] and are no planes).
     pub plane_rms_deg: Option<f64>,
+    /// [`crate::params::PlaneReading::read_share`] of the same output: the share of its area
+    /// off the crease bands, which the planes were read on.
+    pub plane_read_share: Option<f64>,
     /// Whether the first pass was run again with planar parameters (α and r above are those).
     pub planar_restart: bool,
     /// Whether the first pass was run again with [`crate::params::curved_parameters`] (or
@@ -563,6 +566,7 @@ pub fn run(
         let q = crate::params::planarity_of(planes);
         report.curved_share = Some(share);
         report.plane_rms_deg = Some(planes.plane_rms_deg);
+        report.plane_read_share = Some(planes.read_share);
         if q > 0.0 {
             (alpha, r) = crate::params::planar_parameters(alpha, r, q);
             report.alpha = alpha;
@@ -582,11 +586,12 @@ pub fn run(
             // A piecewise-flat shape whose smooth curved parts are most of it (a capped
             // cylinder) wants the heavier smoothing of a curved surface, kept short of facets.
             // (Only where the CAD branch leads: smooth shapes are all curved.)
-            let t = crate::params::curvedness(share) * e.flatness;
+            let support = crate::params::reading_support(planes);
+            let t = crate::params::curvedness(share) * e.flatness * support;
             // The restart to try, if any: its α and r, and which one it is.
             // A shape the input read as smooth whose first output has planes (a sphere cut
             // flat) is a curved CAD shape: the same heavier-than-CAD smoothing, from the CAD α.
-            let planes = crate::params::planes_on_smooth(share);
+            let planes = crate::params::planes_on_smooth(share) * support;
             let candidate = if e.flatness >= 0.5 && t > 0.0 {
                 let m = crate::params::mean_jump_off_creases(&problem.topology, &geometry);
                 report.curved_jump = Some(m);

@@ -1049,6 +1049,9 @@ pub struct PlaneReading {
     /// flattened them, 2.4° and more where the "planes" are bands of a gently curved surface
     /// whose normals sweep the whole 5° window ([`PLANE_ANGLE_DEG`]). 0 with no plane.
     pub plane_rms_deg: f64,
+    /// The share of the area the reading stood on: off the crease bands (1 where no band was
+    /// left out).
+    pub read_share: f64,
 }
 
 /// [`curved_share_off_creases`] and the [`PlaneReading::plane_rms_deg`] of the same planes.
@@ -1060,7 +1063,15 @@ pub fn planes_off_creases(topo: &Topology, geometry: &Geometry) -> PlaneReading 
         .zip(&band)
         .map(|(&s, &c)| if c { 0.0 } else { s })
         .collect();
-    read_planes(Some(topo), &areas, &geometry.normals)
+    let total: f64 = geometry.areas.iter().sum();
+    PlaneReading {
+        read_share: if total > 0.0 {
+            areas.iter().sum::<f64>() / total
+        } else {
+            0.0
+        },
+        ..read_planes(Some(topo), &areas, &geometry.normals)
+    }
 }
 
 /// The faces of the crease bands that [`curved_share_off_creases`] leaves out: those with a
@@ -1218,10 +1229,38 @@ pub fn planarity(curved_share: f64) -> f64 {
 pub const PLANE_RMS_FLAT_DEG: f64 = 1.9;
 pub const PLANE_RMS_CURVED_DEG: f64 = 2.3;
 
+/// [`PlaneReading::read_share`] from which a first output's reading of planes counts (fully
+/// from [`PLANE_READ_SHARE_FULL`]). On a very coarse mesh nearly every face meets a neighbour
+/// more than [`CREASE_BAND_DEG`] away and the crease bands cover nearly all of it: tori of 320
+/// and 500 faces left no area to read, a sphere of 108 faces 0–4%, a cube of 48 faces 0–1.5%.
+/// The few faces left read as planes or, over no area, as all curved, and the restarts that
+/// followed cut such shapes up: the 320-face torus under σ = 0.2 along the normals came out at
+/// 28.5° from an input at 19.9° (16.9° without the restart). Measured on 205 coarse inputs
+/// (48–1,200 faces: the generated shapes at their smallest `--n`, five noise kinds each): the
+/// 28 reading under 4% changed, their MSAE by 0.56× (geometric mean), the outputs worse than
+/// their input went from 39 to 27 of the 205; a ramp from 4% to 8% cost the 18 inputs
+/// between by 7%. Every one of the 373 inputs of README "Parameters" and `../shared/data`
+/// reads 57% or more.
+pub const PLANE_READ_SHARE_NONE: f64 = 0.02;
+pub const PLANE_READ_SHARE_FULL: f64 = 0.04;
+
+/// How much a first output's [`PlaneReading`] can be trusted: 0 below
+/// [`PLANE_READ_SHARE_NONE`] of its area off the crease bands, 1 from
+/// [`PLANE_READ_SHARE_FULL`]. The planar, curved and smooth-with-planes restarts are scaled by it.
+pub fn reading_support(reading: PlaneReading) -> f64 {
+    ramp(
+        reading.read_share,
+        PLANE_READ_SHARE_NONE,
+        PLANE_READ_SHARE_FULL,
+    )
+}
+
 /// How planar a first pass's output is, from its [`PlaneReading`]: [`planarity`] of the
-/// curved share, times how flat the planes are ([`PLANE_RMS_FLAT_DEG`]).
+/// curved share, times how flat the planes are ([`PLANE_RMS_FLAT_DEG`]) and how much area
+/// the reading stood on ([`reading_support`]).
 pub fn planarity_of(reading: PlaneReading) -> f64 {
-    planarity(reading.curved_share)
+    reading_support(reading)
+        * planarity(reading.curved_share)
         * (1.0
             - ramp(
                 reading.plane_rms_deg,
@@ -1289,6 +1328,7 @@ fn read_planes(topo: Option<&Topology>, areas: &[f64], n: &[V3]) -> PlaneReading
         return PlaneReading {
             curved_share: 1.0,
             plane_rms_deg: 0.0,
+            read_share: 1.0,
         };
     }
     let cos_in = PLANE_ANGLE_DEG.to_radians().cos();
@@ -1376,5 +1416,6 @@ fn read_planes(topo: Option<&Topology>, areas: &[f64], n: &[V3]) -> PlaneReading
         } else {
             0.0
         },
+        read_share: 1.0,
     }
 }

@@ -1003,3 +1003,39 @@ fn a_gently_bent_sheet_is_not_taken_for_planes() {
     assert!(flat_run.report.planar_restart, "{:?}", flat_run.report);
     assert!(flat_run.report.plane_rms_deg.expect("rms") < params::PLANE_RMS_FLAT_DEG);
 }
+
+/// A coarse torus (320 faces, 20 × 8): every face meets a neighbour more than 20° away, the
+/// crease bands cover it all and its reading of planes stands on no area. Before the reading
+/// needed area, the torus was read as all curved and smoothed again, to 28.5° from an input
+/// at 19.9°; now it keeps its first output. A coarse cube (108 faces) still reads as planes.
+#[test]
+fn a_reading_of_planes_over_no_area_starts_nothing_again() {
+    let clean = generate::torus(20, 8, 0.4);
+    assert_eq!(clean.faces.len(), 320);
+    let input = noisy(&clean, 0.2, NoiseMode::Normal, 11);
+    let problem = Problem::new(&input, "torus").expect("problem");
+    let d = run_default(&problem);
+    let r = &d.report;
+    let read = r.plane_read_share.expect("read");
+    assert!(read < params::PLANE_READ_SHARE_NONE, "read share {read}");
+    assert!(
+        !r.curved_restart && !r.planar_restart && !r.smooth_with_planes,
+        "{r:?}"
+    );
+    let before = {
+        let a = tvdenoise::metrics::face_normal_angles(&input, &clean).expect("angles");
+        a.iter().sum::<f64>() / a.len() as f64
+    };
+    let after = msae_deg(d, &input, &clean);
+    assert!(after < before, "MSAE {before:.2} -> {after:.2} deg");
+
+    let cube = generate::cube(3);
+    let input = noisy(&cube, 0.1, NoiseMode::Normal, 11);
+    let d = run_default(&Problem::new(&input, "cube").expect("problem"));
+    let read = d.report.plane_read_share.expect("read");
+    assert!(
+        read >= params::PLANE_READ_SHARE_FULL && d.report.planar_restart,
+        "{:?}",
+        d.report
+    );
+}

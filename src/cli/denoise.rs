@@ -272,6 +272,15 @@ fn print_summary(s: &Summary) {
                     tvdenoise::params::CREASE_BAND_DEG,
                     if r.curved_retry { ", second try" } else { "" }
                 )
+            } else if let Some(read) = r
+                .plane_read_share
+                .filter(|&a| a < tvdenoise::params::PLANE_READ_SHARE_FULL)
+            {
+                format!(
+                    ": no reading, only {:.1}% of it lies off the crease bands (a mesh this coarse meets its neighbours at over {:.0} deg nearly everywhere), too little to read planes or curves from, so nothing was run again",
+                    100.0 * read,
+                    tvdenoise::params::CREASE_BAND_DEG
+                )
             } else if c < tvdenoise::params::PLANAR_SHARE_CURVED
                 && r.plane_rms_deg.is_some_and(|d| d > tvdenoise::params::PLANE_RMS_FLAT_DEG)
             {
