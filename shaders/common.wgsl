@@ -18,6 +18,11 @@ const WG: u32 = 64u;
 // Invocations of the second reduction stage (reduce_final.wgsl), one workgroup.
 const WG_FINAL: u32 = 256u;
 
+// The vertex update's trust angle θ₀ (15°, in radians): a face's weight is
+// max(floor, exp(−(θ/θ₀)²)) (centroids.wgsl). KEEP IN SYNC with
+// vertex_update::TRUST_ANGLE_DEG (tests/shaders_validate.rs compares them).
+const TRUST_ANGLE: f32 = 0.2617994;
+
 // Slots of `Steer.sums`, written by reduce_final.wgsl.
 const SLOT_BB: u32 = 0u;      // b·b per channel (once per solve)
 const SLOT_PQ: u32 = 1u;      // p·Ap per channel

@@ -1,6 +1,7 @@
-// The second pass of a Sun et al. step (Sec. 4.1.2; vertex_update::step): for every vertex
-// i, gathering over its faces F_i through the vertex→face CSR,
-//     v_i ← v_i + (1/|F_i|) Σ_{f ∈ F_i} n_f (n_f · (c_f − v_i)).
+// The second pass of a Sun et al. step (Sec. 4.1.2; vertex_update::step_weighted): for every
+// vertex i, gathering over its faces F_i through the vertex→face CSR, with the face weights
+// w_f that centroids.wgsl left in `centroids.w` (all 1: Sun et al.'s update as published),
+//     v_i ← v_i + Σ_{f ∈ F_i} w_f n_f (n_f · (c_f − v_i)) / Σ_{f ∈ F_i} w_f.
 // A vertex without faces keeps its position. Reads `positions`, writes `positions_out`
 // (the host ping-pongs the two buffers).
 
@@ -22,11 +23,17 @@ fn vertex_update_main(
         return;
     }
     var acc = vec3<f32>(0.0);
+    var total = 0.0;
     for (var k = start; k < end; k = k + 1u) {
         let f = vertex_faces_at(k);
         let n = normals_at(f).xyz;
-        acc = acc + n * dot(n, centroids_at(f).xyz - v);
+        let c = centroids_at(f);
+        acc = acc + c.w * n * dot(n, c.xyz - v);
+        total = total + c.w;
     }
-    let inv = 1.0 / f32(end - start);
+    var inv = 0.0;
+    if (total > 0.0) {
+        inv = 1.0 / total;
+    }
     positions_out_put(i, vec4<f32>(v + inv * acc, 0.0));
 }

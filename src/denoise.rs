@@ -82,6 +82,11 @@ pub struct DenoiseOptions {
     /// Unfold triangles the vertex update left folded over ([`crate::vertex_update::repair_folds`];
     /// not in the paper). On by default.
     pub repair_folds: bool,
+    /// Weight the faces of the vertex update by how well they fit their filtered normal
+    /// ([`crate::vertex_update::trust_floors`]; not in the paper): along the creases of a
+    /// piecewise-flat shape and everywhere under impulsive noise. On by default; off is Sun
+    /// et al.'s update as published.
+    pub trust_faces: bool,
     /// Passes of the whole method (not in the paper, which makes one): pass k ≥ 2 takes the
     /// previous output as its input, with α multiplied by [`REFINE_ALPHA_FACTOR`] per pass.
     /// 1 is the paper's method. With α and r both estimated, a shape of planes (planar
@@ -105,6 +110,7 @@ impl Default for DenoiseOptions {
             cg_tolerance: f.cg_tolerance,
             cg_max_iterations: f.cg_max_iterations,
             repair_folds: true,
+            trust_faces: true,
             passes: PASSES,
         }
     }
@@ -839,6 +845,25 @@ fn discrepancy(problem: &Problem, first: &[V3], restarted: &[V3]) -> ([f64; 3], 
     ([d_first, d_restarted, target], keep)
 }
 
+/// The vertex update's face floors for one pass ([`crate::vertex_update::trust_floors`], read
+/// with the problem's flatness and noise kind), or `None` for Sun et al.'s update as
+/// published ([`DenoiseOptions::trust_faces`] off).
+pub(crate) fn vertex_trust(
+    problem: &Problem,
+    normals: &[V3],
+    opts: &DenoiseOptions,
+) -> Option<Vec<f64>> {
+    if !opts.trust_faces {
+        return None;
+    }
+    crate::vertex_update::trust_floors(
+        &problem.topology,
+        normals,
+        problem.estimate.flatness,
+        problem.estimate.impulsive,
+    )
+}
+
 /// One pass of the method on `problem` at α and r: filter the normals (Algorithm 1), update
 /// the vertices (Sun et al.), repair folds. Returns the filtered normals and the new positions
 /// (normalised frame) and adds the pass's counts and times to `report`; `progress` is called
@@ -860,7 +885,14 @@ fn run_pass(
     let (normals, mut positions, filter) = if let Some(ctx) = device {
         report.backend = format!("gpu: {}", ctx.describe());
         report.solver = "cg (f32, GPU)".into();
-        let out = crate::gpu::run_problem(ctx, problem, params, opts.vertex_iterations, progress)?;
+        let out = crate::gpu::run_problem(
+            ctx,
+            problem,
+            params,
+            opts.vertex_iterations,
+            opts.trust_faces,
+            progress,
+        )?;
         report.vertex_seconds += out.vertex_seconds;
         match &mut report.gpu_stats {
             Some(s) => s.add(&out.stats),
@@ -881,10 +913,12 @@ fn run_pass(
         }
         let t = Instant::now();
         let mut positions = problem.positions.clone();
+        let floors = vertex_trust(problem, &normals, opts);
         crate::vertex_update::update_vertices(
             topo,
             &problem.faces,
             &normals,
+            floors.as_deref(),
             &mut positions,
             opts.vertex_iterations,
         );

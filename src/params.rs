@@ -1077,7 +1077,7 @@ pub fn planes_off_creases(topo: &Topology, geometry: &Geometry) -> PlaneReading 
 /// The faces of the crease bands that [`curved_share_off_creases`] leaves out: those with a
 /// neighbour more than [`CREASE_BAND_DEG`] away, and one ring around them (`jumps`: the
 /// normals' jumps, edge by edge).
-fn crease_band(topo: &Topology, jumps: &[V3]) -> Vec<bool> {
+pub fn crease_band(topo: &Topology, jumps: &[V3]) -> Vec<bool> {
     let limit = 2.0 * (CREASE_BAND_DEG.to_radians() / 2.0).sin();
     let mut crease = vec![false; topo.n_faces];
     for (e, j) in topo.jump_edges.iter().zip(jumps) {

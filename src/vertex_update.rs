@@ -13,26 +13,122 @@
 //! Vertices with no faces stay where they are; a zero normal (degenerate face with no
 //! neighbours) contributes nothing.
 
-use crate::operators::{centroids_into, dot, sub, V3};
+use crate::operators::{centroids_into, cross, dot, norm, sub, V3};
 use crate::topology::Topology;
 use rayon::prelude::*;
+
+/// The trust angle θ₀ of [`face_weight`] (15°). Keep in sync with `TRUST_ANGLE` in
+/// `shaders/common.wgsl`.
+pub const TRUST_ANGLE_DEG: f64 = 15.0;
+/// The least weight a distrusted face keeps ([`trust_floors`]): at 0 a vertex whose faces
+/// all disagree with their normals is left to drift (fandisk σ = 0.3: 4.2°); 0.1–0.3 kept
+/// the gain, 0.1 the most of it.
+pub const TRUST_FLOOR: f64 = 0.1;
+
+/// A face's weight in the vertex update (not in the paper): `max(floor, exp(−(θ/θ₀)²))`, θ
+/// the angle between its filtered normal `n` and its current geometric normal `g` (either
+/// sign: the update is blind to it), θ₀ = [`TRUST_ANGLE_DEG`]; 1 where `floor ≥ 1`.
+#[inline]
+pub fn face_weight(n: V3, g: V3, floor: f64) -> f64 {
+    if floor >= 1.0 {
+        return 1.0;
+    }
+    let (ln, lg) = (norm(n), norm(g));
+    let cos = if ln > 0.0 && lg > 0.0 {
+        (dot(n, g).abs() / (ln * lg)).min(1.0)
+    } else {
+        1.0
+    };
+    let t = cos.acos() / TRUST_ANGLE_DEG.to_radians();
+    (-(t * t)).exp().max(floor)
+}
+
+/// Which faces the vertex update trusts less when they disagree with their filtered normal
+/// (not in the paper): each face's floor for [`face_weight`], or `None` for Sun et al.'s
+/// update as published (every face weight 1).
+///
+/// Where two planes meet, the noisiest faces along the crease can take the other plane's
+/// normal: on fandisk under σ = 0.3 along the normals 0.25% of the faces end 40–150° off and
+/// hold 9% of the MSAE. Their vertices are shared with faces of their true plane; Sun et al.'s
+/// update averages both and bends the crease into slivers. Weighting each face by how well its
+/// current geometry fits its normal lets the faces that agree place the vertices, and a
+/// mislabelled face then lies on the plane of its neighbours (a robust, iteratively reweighted
+/// fit). On smooth regions a face's disagreement is noise, not a wrong label, and trusting
+/// some faces less only makes the fit noisier (a capped cylinder under σ = 0.3: +7%, with the
+/// weights on its side), so under Gaussian noise the weights apply to the crease band of the
+/// filtered normals ([`crate::params::crease_band`]) and fade with the shape's
+/// [`crate::params::flatness`]: `1 − flatness (1 − TRUST_FLOOR)`. Under impulsive noise the
+/// faces around a moved vertex disagree everywhere and every face is weighted: the few
+/// moved vertices no longer drag their neighbours.
+pub fn trust_floors(
+    topo: &Topology,
+    normals: &[V3],
+    flatness: f64,
+    impulsive: bool,
+) -> Option<Vec<f64>> {
+    if impulsive {
+        return Some(vec![TRUST_FLOOR; normals.len()]);
+    }
+    let flat = flatness.clamp(0.0, 1.0);
+    if flat <= 0.0 {
+        return None;
+    }
+    let floor = 1.0 - flat * (1.0 - TRUST_FLOOR);
+    let band = crate::params::crease_band(topo, &crate::operators::jump(topo, normals));
+    Some(
+        band.into_iter()
+            .map(|b| if b { floor } else { 1.0 })
+            .collect(),
+    )
+}
 
 /// One Sun et al. step: reads `positions`, writes the updated positions to `out`.
 pub fn step(topo: &Topology, faces: &[[u32; 3]], normals: &[V3], positions: &[V3], out: &mut [V3]) {
     let mut c = vec![[0.0; 3]; faces.len()];
-    step_with(topo, faces, normals, positions, out, &mut c);
+    step_with(topo, faces, normals, None, positions, out, &mut c);
 }
 
-/// [`step`] with a caller-owned centroid buffer (one per face), reused across iterations.
+/// One step of the weighted update ([`face_weight`] with each face's floor in `floors`):
+/// `v_i ← v_i + Σ_f w_f n_f (n_f · (c_f − v_i)) / Σ_f w_f`.
+pub fn step_weighted(
+    topo: &Topology,
+    faces: &[[u32; 3]],
+    normals: &[V3],
+    floors: &[f64],
+    positions: &[V3],
+    out: &mut [V3],
+) {
+    let mut c = vec![[0.0; 3]; faces.len()];
+    step_with(topo, faces, normals, Some(floors), positions, out, &mut c);
+}
+
+/// [`step`] (`floors` `None`) or [`step_weighted`] with a caller-owned centroid buffer (one per
+/// face), reused across iterations.
 fn step_with(
     topo: &Topology,
     faces: &[[u32; 3]],
     normals: &[V3],
+    floors: Option<&[f64]>,
     positions: &[V3],
     out: &mut [V3],
     c: &mut [V3],
 ) {
     centroids_into(positions, faces, c);
+    // Each face's weight at the current positions.
+    let weights: Option<Vec<f64>> = floors.map(|fl| {
+        faces
+            .par_iter()
+            .zip(normals)
+            .zip(fl)
+            .map(|((f, &n), &floor)| {
+                if floor >= 1.0 {
+                    return 1.0;
+                }
+                let [a, b, cc] = f.map(|v| positions[v as usize]);
+                face_weight(n, cross(sub(b, a), sub(cc, a)), floor)
+            })
+            .collect()
+    });
     out.par_iter_mut()
         .with_min_len(1024)
         .enumerate()
@@ -44,30 +140,57 @@ fn step_with(
                 return;
             }
             let mut acc = [0.0; 3];
-            for &f in fs {
-                let n = normals[f as usize];
-                let d = dot(n, sub(c[f as usize], v));
-                acc[0] += n[0] * d;
-                acc[1] += n[1] * d;
-                acc[2] += n[2] * d;
+            match &weights {
+                None => {
+                    for &f in fs {
+                        let n = normals[f as usize];
+                        let d = dot(n, sub(c[f as usize], v));
+                        acc[0] += n[0] * d;
+                        acc[1] += n[1] * d;
+                        acc[2] += n[2] * d;
+                    }
+                    let k = 1.0 / fs.len() as f64;
+                    *o = [v[0] + k * acc[0], v[1] + k * acc[1], v[2] + k * acc[2]];
+                }
+                Some(w) => {
+                    let mut total = 0.0;
+                    for &f in fs {
+                        let (n, wf) = (normals[f as usize], w[f as usize]);
+                        let d = wf * dot(n, sub(c[f as usize], v));
+                        acc[0] += n[0] * d;
+                        acc[1] += n[1] * d;
+                        acc[2] += n[2] * d;
+                        total += wf;
+                    }
+                    let k = if total > 0.0 { 1.0 / total } else { 0.0 };
+                    *o = [v[0] + k * acc[0], v[1] + k * acc[1], v[2] + k * acc[2]];
+                }
             }
-            let k = 1.0 / fs.len() as f64;
-            *o = [v[0] + k * acc[0], v[1] + k * acc[1], v[2] + k * acc[2]];
         });
 }
 
-/// Runs `iterations` Sun et al. steps in place.
+/// Runs `iterations` vertex-update steps in place: Sun et al.'s with `floors` `None`, the
+/// weighted one ([`step_weighted`], [`trust_floors`]) otherwise.
 pub fn update_vertices(
     topo: &Topology,
     faces: &[[u32; 3]],
     normals: &[V3],
+    floors: Option<&[f64]>,
     positions: &mut Vec<V3>,
     iterations: usize,
 ) {
     let mut scratch = positions.clone();
     let mut c = vec![[0.0; 3]; faces.len()];
     for _ in 0..iterations {
-        step_with(topo, faces, normals, positions, &mut scratch, &mut c);
+        step_with(
+            topo,
+            faces,
+            normals,
+            floors,
+            positions,
+            &mut scratch,
+            &mut c,
+        );
         std::mem::swap(positions, &mut scratch);
     }
 }

@@ -108,8 +108,11 @@ fn a_second_pass_refines_the_first() {
     .unwrap();
     let problem = Problem::new(&noisy, "cube").unwrap();
     let (alpha, r) = problem.parameters(&DenoiseOptions::default());
+    // Sun et al.'s vertex update throughout: the weighted one reads the problem's estimate,
+    // which the pass made by hand below reads anew from pass 1's output.
     let one = DenoiseOptions {
         passes: 1,
+        trust_faces: false,
         ..Default::default()
     };
     let first = run(&problem, &one, None, &mut |_| {}).unwrap();
@@ -118,6 +121,7 @@ fn a_second_pass_refines_the_first() {
     let given = DenoiseOptions {
         alpha: Some(alpha),
         r: Some(r),
+        trust_faces: false,
         ..Default::default()
     };
     let two = run(&problem, &given, None, &mut |_| {}).unwrap();
@@ -130,6 +134,7 @@ fn a_second_pass_refines_the_first() {
         alpha: Some(alpha * REFINE_ALPHA_FACTOR),
         r: Some(r),
         passes: 1,
+        trust_faces: false,
         ..Default::default()
     };
     let second = run(&p2, &by_hand, None, &mut |_| {}).unwrap();

@@ -378,7 +378,9 @@ fn check_kernels(ctx: &GpuContext, problem: &Problem, label: &str, opts: GpuOpti
     let mut normals = rng.field(nf, 1.0);
     filter::normalize(&mut normals);
     gpu.upload_face(FaceField::Normals, &normals).unwrap();
-    let one_gpu = gpu.update_vertices(Some(&problem.positions), 1).unwrap();
+    let one_gpu = gpu
+        .update_vertices(Some(&problem.positions), None, 1)
+        .unwrap();
     let mut one_cpu = problem.positions.clone();
     tvdenoise::vertex_update::step(
         topo,
@@ -393,12 +395,62 @@ fn check_kernels(ctx: &GpuContext, problem: &Problem, label: &str, opts: GpuOpti
         max_abs(&one_gpu, &one_cpu),
         1e-6,
     );
-    let many_gpu = gpu.update_vertices(Some(&problem.positions), 35).unwrap();
+    let many_gpu = gpu
+        .update_vertices(Some(&problem.positions), None, 35)
+        .unwrap();
     let mut many_cpu = problem.positions.clone();
-    tvdenoise::vertex_update::update_vertices(topo, &problem.faces, &normals, &mut many_cpu, 35);
+    tvdenoise::vertex_update::update_vertices(
+        topo,
+        &problem.faces,
+        &normals,
+        None,
+        &mut many_cpu,
+        35,
+    );
     report(
         label,
         "vertex update, 35 steps",
+        max_abs(&many_gpu, &many_cpu),
+        2e-5,
+    );
+    // The weighted update (vertex_update::step_weighted): floors of 0.1 on every other face,
+    // 1 on the rest; the random normals make most weights fall to the floor.
+    let floors: Vec<f64> = (0..nf)
+        .map(|f| if f % 2 == 0 { 0.1 } else { 1.0 })
+        .collect();
+    let one_gpu = gpu
+        .update_vertices(Some(&problem.positions), Some(&floors), 1)
+        .unwrap();
+    let mut one_cpu = problem.positions.clone();
+    tvdenoise::vertex_update::step_weighted(
+        topo,
+        &problem.faces,
+        &normals,
+        &floors,
+        &problem.positions,
+        &mut one_cpu,
+    );
+    report(
+        label,
+        "weighted vertex update, 1 step",
+        max_abs(&one_gpu, &one_cpu),
+        1e-6,
+    );
+    let many_gpu = gpu
+        .update_vertices(Some(&problem.positions), Some(&floors), 35)
+        .unwrap();
+    let mut many_cpu = problem.positions.clone();
+    tvdenoise::vertex_update::update_vertices(
+        topo,
+        &problem.faces,
+        &normals,
+        Some(&floors),
+        &mut many_cpu,
+        35,
+    );
+    report(
+        label,
+        "weighted vertex update, 35 steps",
         max_abs(&many_gpu, &many_cpu),
         2e-5,
     );
@@ -486,8 +538,8 @@ fn two_dimensional_dispatch() {
     let gpu1 = GpuFilter::new(&ctx, &problem, &params).unwrap();
     let (n1, r1) = gpu1.run(|_| {}).unwrap();
     let (n2, r2) = gpu2.run(|_| {}).unwrap();
-    let p1 = gpu1.update_vertices(None, 35).unwrap();
-    let p2 = gpu2.update_vertices(None, 35).unwrap();
+    let p1 = gpu1.update_vertices(None, None, 35).unwrap();
+    let p2 = gpu2.update_vertices(None, None, 35).unwrap();
     eprintln!(
         "1D vs 2D: normals {:.2e}, positions {:.2e}, iterations {} / {}",
         max_abs(&n1, &n2),
@@ -553,8 +605,8 @@ fn split_bindings_match_unsplit() {
     check_kernels(&ctx, &problem, "cad split", split);
     let (n1, r1) = gpu1.run(|_| {}).unwrap();
     let (n2, r2) = gpu2.run(|_| {}).unwrap();
-    let p1 = gpu1.update_vertices(None, 35).unwrap();
-    let p2 = gpu2.update_vertices(None, 35).unwrap();
+    let p1 = gpu1.update_vertices(None, None, 35).unwrap();
+    let p2 = gpu2.update_vertices(None, None, 35).unwrap();
     eprintln!(
         "unsplit vs split: normals {:.2e}, positions {:.2e}, iterations {} / {}, CG {} / {}, \
          bitwise {}",

@@ -137,3 +137,19 @@ fn shared_structs_match_their_rust_twins() {
     assert_eq!(size_of("Reduce"), std::mem::size_of::<Reduce>());
     assert_eq!(size_of("Steer"), std::mem::size_of::<Steer>());
 }
+
+#[test]
+fn the_vertex_trust_angle_matches_its_rust_twin() {
+    let common = std::fs::read_to_string("shaders/common.wgsl").expect("common.wgsl");
+    let line = common
+        .lines()
+        .find(|l| l.starts_with("const TRUST_ANGLE: f32 = "))
+        .expect("TRUST_ANGLE in common.wgsl");
+    let value: f64 = line
+        .trim_start_matches("const TRUST_ANGLE: f32 = ")
+        .trim_end_matches(';')
+        .parse()
+        .expect("a number");
+    let rust = tvdenoise::vertex_update::TRUST_ANGLE_DEG.to_radians();
+    assert!((value - rust).abs() < 1e-7, "wgsl {value} rust {rust}");
+}

@@ -48,10 +48,15 @@ pub struct MethodArgs {
     #[arg(long = "cg-tol", default_value_t = 1e-6)]
     pub cg_tol: f64,
     /// Turn off the fold repair (turning back folded input normals, unfolding triangles
-    /// after the vertex update). With --reweight-iters equal to --max-iters: the paper's
-    /// method exactly.
+    /// after the vertex update). With --reweight-iters equal to --max-iters, --plain-vertex-update
+    /// and --passes 1: the paper's method exactly.
     #[arg(long = "no-fold-repair")]
     pub no_fold_repair: bool,
+    /// Sun et al.'s vertex update as published: every face weight 1. By default the faces
+    /// along the creases of a piecewise-flat shape (and all faces under impulsive noise) weigh
+    /// by how well they fit their filtered normal. See README "The method, as implemented".
+    #[arg(long = "plain-vertex-update")]
+    pub plain_vertex_update: bool,
     /// Passes of the whole method: pass k >= 2 denoises the previous output with alpha
     /// times 4^(k-1); a shape of planes (planar restart) or largely tangential noise gets
     /// one more. Not in the paper; 1 is the paper's single pass. See README "Parameters".
@@ -73,6 +78,7 @@ impl MethodArgs {
             backend: self.backend,
             cg_tolerance: self.cg_tol,
             repair_folds: !self.no_fold_repair,
+            trust_faces: !self.plain_vertex_update,
             passes: self.passes,
             ..DenoiseOptions::default()
         }

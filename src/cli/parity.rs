@@ -177,7 +177,14 @@ pub fn run(args: Args) -> Result<()> {
     )?;
     let t_cpu = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let gpu_out = gpu::run_problem(&ctx, &problem, &params, args.vertex_iters, &mut |_| {})?;
+    let gpu_out = gpu::run_problem(
+        &ctx,
+        &problem,
+        &params,
+        args.vertex_iters,
+        opts.trust_faces,
+        &mut |_| {},
+    )?;
     let t_gpu = t.elapsed().as_secs_f64();
     line(
         "4. final normals",

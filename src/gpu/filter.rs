@@ -262,6 +262,8 @@ struct Buffers {
     lambda: wgpu::Buffer,
     p: wgpu::Buffer,
     centroids: wgpu::Buffer,
+    /// Each face's floor of the vertex update's weight (1: trusted).
+    face_floors: wgpu::Buffer,
     positions: [wgpu::Buffer; 2],
 }
 
@@ -657,6 +659,7 @@ impl<'a> GpuFilter<'a> {
                 lambda: mk.zeroed("lambda", jump4)?,
                 p: mk.zeroed("p", jump4)?,
                 centroids: mk.zeroed("centroids", face4)?,
+                face_floors: mk.init("face floors", &vec![1.0f32; n_faces])?,
                 positions: [
                     mk.init("positions 0", &positions)?,
                     mk.init("positions 1", &positions)?,
@@ -867,12 +870,26 @@ impl<'a> GpuFilter<'a> {
             (
                 Stage::Centroids(0),
                 Kernel::Centroids,
-                vec![&b.params, &b.faces, &b.positions[0], &b.centroids],
+                vec![
+                    &b.params,
+                    &b.faces,
+                    &b.positions[0],
+                    &b.normals,
+                    &b.face_floors,
+                    &b.centroids,
+                ],
             ),
             (
                 Stage::Centroids(1),
                 Kernel::Centroids,
-                vec![&b.params, &b.faces, &b.positions[1], &b.centroids],
+                vec![
+                    &b.params,
+                    &b.faces,
+                    &b.positions[1],
+                    &b.normals,
+                    &b.face_floors,
+                    &b.centroids,
+                ],
             ),
             (
                 Stage::VertexUpdate(0),
@@ -1455,11 +1472,32 @@ impl<'a> GpuFilter<'a> {
         Ok((normals, report))
     }
 
-    /// `iterations` Sun et al. steps (Sec. 4.1.2) from `positions` (the problem's when
-    /// `None`) with the normals in [`FaceField::Normals`]; one submission, one readback.
-    pub fn update_vertices(&self, positions: Option<&[V3]>, iterations: usize) -> Result<Vec<V3>> {
+    /// `iterations` vertex-update steps (Sec. 4.1.2) from `positions` (the problem's when
+    /// `None`) with the normals in [`FaceField::Normals`]: Sun et al.'s with `floors` `None`,
+    /// the weighted one otherwise ([`crate::vertex_update::step_weighted`]); one submission,
+    /// one readback.
+    pub fn update_vertices(
+        &self,
+        positions: Option<&[V3]>,
+        floors: Option<&[f64]>,
+        iterations: usize,
+    ) -> Result<Vec<V3>> {
         let (d0, r0) = (self.dispatches.get(), self.readbacks.get());
         self.upload_positions(0, positions.unwrap_or(&self.positions_in))?;
+        let floors: Vec<f32> = match floors {
+            Some(f) => {
+                self.check_len(f.len(), self.n_faces, "face floors")?;
+                f.iter().map(|&x| x as f32).collect()
+            }
+            None => vec![1.0; self.n_faces],
+        };
+        if !floors.is_empty() {
+            self.ctx.queue.write_buffer(
+                &self.buffers.face_floors,
+                0,
+                bytemuck::cast_slice(&floors),
+            );
+        }
         if self.n_vertices == 0 {
             return Ok(Vec::new());
         }

@@ -322,6 +322,8 @@ pub const KERNELS: &[KernelSpec] = &[
             PARAMS,
             r("faces", U32),
             r("positions", V4),
+            r("normals", V4),
+            r("face_floors", F32),
             rw("centroids", V4)
         ]
     ),

@@ -35,19 +35,32 @@ pub struct GpuRun {
     pub stats: GpuStats,
 }
 
-/// Runs Algorithm 1 and `vertex_iterations` Sun et al. steps on the GPU: the GPU backend of
+/// Runs Algorithm 1 and `vertex_iterations` vertex-update steps on the GPU (weighted where
+/// `trust_faces`, [`crate::vertex_update::trust_floors`]): the GPU backend of
 /// [`crate::denoise::run`].
 pub fn run_problem(
     ctx: &GpuContext,
     problem: &Problem,
     params: &FilterParams,
     vertex_iterations: usize,
+    trust_faces: bool,
     progress: &mut dyn FnMut(usize),
 ) -> Result<GpuRun> {
     let filter = GpuFilter::new(ctx, problem, params)?;
     let (normals, report) = filter.run(&mut *progress)?;
     let t = Instant::now();
-    let positions = filter.update_vertices(None, vertex_iterations)?;
+    // The face floors from the filtered normals, as the CPU path reads them.
+    let floors = trust_faces
+        .then(|| {
+            crate::vertex_update::trust_floors(
+                &problem.topology,
+                &normals,
+                problem.estimate.flatness,
+                problem.estimate.impulsive,
+            )
+        })
+        .flatten();
+    let positions = filter.update_vertices(None, floors.as_deref(), vertex_iterations)?;
     let vertex_seconds = t.elapsed().as_secs_f64();
     Ok(GpuRun {
         normals,
