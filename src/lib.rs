@@ -15,6 +15,10 @@
 //! ([`params::TANGENTIAL_EXTRA_PASSES`]); none of this is in the paper, and
 //! `passes: 1` with α and r given is its method.
 //!
+//! The vertex update weighs each face by how well it fits its filtered normal along the
+//! creases of piecewise-flat shapes and everywhere under impulsive noise
+//! ([`vertex_update::trust_floors`]; not in the paper, `trust_faces: false` is Sun et al.'s).
+//!
 //! A mesh of several separate parts is denoised part by part when α and r are left to the
 //! rule, each part with the parameters read on it alone ([`parts`]).
 //!

@@ -10,6 +10,10 @@
 //! ```
 //!
 //! The update does not depend on the sign of `n_f`, so each face's own orientation is fine.
+//!
+//! By default (not in the paper) the faces are weighted by how well their current geometry
+//! fits their filtered normal, `v_i ← v_i + Σ w_f n_f (n_f · (c_f − v_i)) / Σ w_f` with `w_f`
+//! from [`face_weight`], on the faces [`trust_floors`] picks: see there for why.
 //! Vertices with no faces stay where they are; a zero normal (degenerate face with no
 //! neighbours) contributes nothing.
 
