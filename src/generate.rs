@@ -580,3 +580,14 @@ pub fn jitter(mesh: &Mesh, amount: f64, seed: u64) -> Mesh {
     }
     Mesh::new(p, mesh.faces.clone())
 }
+
+/// `a` and `b` in one mesh, `b` moved by `shift` along x: two separate parts in one file (the
+/// test input of [`crate::parts`]). `b`'s vertices follow `a`'s, its faces `a`'s.
+pub fn side_by_side(a: &Mesh, b: &Mesh, shift: f64) -> Mesh {
+    let mut positions = a.positions.clone();
+    positions.extend(b.positions.iter().map(|p| [p[0] + shift, p[1], p[2]]));
+    let off = a.n_vertices() as u32;
+    let mut faces = a.faces.clone();
+    faces.extend(b.faces.iter().map(|f| f.map(|v| v + off)));
+    Mesh::new(positions, faces)
+}

@@ -246,16 +246,18 @@ fn csr(n_rows: usize, pairs: impl Iterator<Item = (usize, u32)> + Clone) -> (Vec
     (offsets, values)
 }
 
+/// The root of `x` in the union-find forest `p`, halving the path on the way.
+fn find(p: &mut [u32], mut x: u32) -> u32 {
+    while p[x as usize] != x {
+        p[x as usize] = p[p[x as usize] as usize];
+        x = p[x as usize];
+    }
+    x
+}
+
 /// Connected components of the face graph whose links are the jump edges.
 fn count_components(n_faces: usize, jumps: &[JumpEdge]) -> usize {
     let mut parent: Vec<u32> = (0..n_faces as u32).collect();
-    fn find(p: &mut [u32], mut x: u32) -> u32 {
-        while p[x as usize] != x {
-            p[x as usize] = p[p[x as usize] as usize];
-            x = p[x as usize];
-        }
-        x
-    }
     for e in jumps {
         let (a, b) = (find(&mut parent, e.faces[0]), find(&mut parent, e.faces[1]));
         if a != b {
@@ -276,13 +278,6 @@ fn count_components(n_faces: usize, jumps: &[JumpEdge]) -> usize {
 /// vertex, which [`Topology::n_components`] counts apart, are one part here.
 pub fn vertex_parts(n_vertices: usize, faces: &[[u32; 3]]) -> (Vec<u32>, usize) {
     let mut parent: Vec<u32> = (0..n_vertices as u32).collect();
-    fn find(p: &mut [u32], mut x: u32) -> u32 {
-        while p[x as usize] != x {
-            p[x as usize] = p[p[x as usize] as usize];
-            x = p[x as usize];
-        }
-        x
-    }
     for f in faces {
         let a = find(&mut parent, f[0]);
         for &v in &f[1..] {

@@ -89,7 +89,7 @@ pub fn trust_floors(
 /// One Sun et al. step: reads `positions`, writes the updated positions to `out`.
 pub fn step(topo: &Topology, faces: &[[u32; 3]], normals: &[V3], positions: &[V3], out: &mut [V3]) {
     let mut c = vec![[0.0; 3]; faces.len()];
-    step_with(topo, faces, normals, None, positions, out, &mut c);
+    step_with(topo, faces, normals, None, positions, out, &mut c, &mut []);
 }
 
 /// One step of the weighted update ([`face_weight`] with each face's floor in `floors`):
@@ -103,11 +103,22 @@ pub fn step_weighted(
     out: &mut [V3],
 ) {
     let mut c = vec![[0.0; 3]; faces.len()];
-    step_with(topo, faces, normals, Some(floors), positions, out, &mut c);
+    let mut w = vec![1.0; faces.len()];
+    step_with(
+        topo,
+        faces,
+        normals,
+        Some(floors),
+        positions,
+        out,
+        &mut c,
+        &mut w,
+    );
 }
 
-/// [`step`] (`floors` `None`) or [`step_weighted`] with a caller-owned centroid buffer (one per
-/// face), reused across iterations.
+/// [`step`] (`floors` `None`) or [`step_weighted`] with caller-owned centroid and weight
+/// buffers (one entry per face; `w` unused without floors), reused across iterations.
+#[allow(clippy::too_many_arguments)]
 fn step_with(
     topo: &Topology,
     faces: &[[u32; 3]],
@@ -116,23 +127,25 @@ fn step_with(
     positions: &[V3],
     out: &mut [V3],
     c: &mut [V3],
+    w: &mut [f64],
 ) {
     centroids_into(positions, faces, c);
-    // Each face's weight at the current positions.
-    let weights: Option<Vec<f64>> = floors.map(|fl| {
-        faces
-            .par_iter()
+    // Each face's weight at the current positions (in the caller's buffer `w`).
+    if let Some(fl) = floors {
+        w.par_iter_mut()
+            .zip(faces)
             .zip(normals)
             .zip(fl)
-            .map(|((f, &n), &floor)| {
-                if floor >= 1.0 {
-                    return 1.0;
-                }
-                let [a, b, cc] = f.map(|v| positions[v as usize]);
-                face_weight(n, cross(sub(b, a), sub(cc, a)), floor)
-            })
-            .collect()
-    });
+            .for_each(|(((w, f), &n), &floor)| {
+                *w = if floor >= 1.0 {
+                    1.0
+                } else {
+                    let [a, b, cc] = f.map(|v| positions[v as usize]);
+                    face_weight(n, cross(sub(b, a), sub(cc, a)), floor)
+                };
+            });
+    }
+    let weights = floors.map(|_| &*w);
     out.par_iter_mut()
         .with_min_len(1024)
         .enumerate()
@@ -144,7 +157,7 @@ fn step_with(
                 return;
             }
             let mut acc = [0.0; 3];
-            match &weights {
+            match weights {
                 None => {
                     for &f in fs {
                         let n = normals[f as usize];
@@ -185,6 +198,7 @@ pub fn update_vertices(
 ) {
     let mut scratch = positions.clone();
     let mut c = vec![[0.0; 3]; faces.len()];
+    let mut w = vec![1.0; if floors.is_some() { faces.len() } else { 0 }];
     for _ in 0..iterations {
         step_with(
             topo,
@@ -194,6 +208,7 @@ pub fn update_vertices(
             positions,
             &mut scratch,
             &mut c,
+            &mut w,
         );
         std::mem::swap(positions, &mut scratch);
     }

@@ -283,12 +283,7 @@ fn a_file_of_two_objects_is_denoised_part_by_part_and_says_so() {
         tvdenoise::generate::sphere(12),
         tvdenoise::generate::cube(10),
     );
-    let mut positions = sphere.positions.clone();
-    positions.extend(cube.positions.iter().map(|p| [p[0] + 3.0, p[1], p[2]]));
-    let off = sphere.n_vertices() as u32;
-    let mut faces = sphere.faces.clone();
-    faces.extend(cube.faces.iter().map(|f| f.map(|v| v + off)));
-    let clean = tvdenoise::Mesh::new(positions, faces);
+    let clean = tvdenoise::generate::side_by_side(&sphere, &cube, 3.0);
     let noisy = tvdenoise::noise::add_noise(
         &clean,
         &tvdenoise::noise::NoiseOptions {

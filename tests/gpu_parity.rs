@@ -238,12 +238,7 @@ fn parity_parts() {
         tvdenoise::generate::sphere(12),
         tvdenoise::generate::cube(20),
     );
-    let mut positions = sphere.positions.clone();
-    positions.extend(cube.positions.iter().map(|p| [p[0] + 3.0, p[1], p[2]]));
-    let off = sphere.n_vertices() as u32;
-    let mut faces = sphere.faces.clone();
-    faces.extend(cube.faces.iter().map(|f| f.map(|v| v + off)));
-    let clean = Mesh::new(positions, faces);
+    let clean = tvdenoise::generate::side_by_side(&sphere, &cube, 3.0);
     let noisy = add_noise(
         &clean,
         &NoiseOptions {

@@ -8,13 +8,9 @@ use tvdenoise::Mesh;
 
 /// `a` then `b` moved by `shift` along x, in one mesh; one more vertex in no face at the end.
 fn side_by_side(a: &Mesh, b: &Mesh, shift: f64) -> Mesh {
-    let mut positions = a.positions.clone();
-    positions.extend(b.positions.iter().map(|p| [p[0] + shift, p[1], p[2]]));
-    positions.push([0.5, 7.0, -3.0]);
-    let off = a.n_vertices() as u32;
-    let mut faces = a.faces.clone();
-    faces.extend(b.faces.iter().map(|f| f.map(|v| v + off)));
-    Mesh::new(positions, faces)
+    let mut m = generate::side_by_side(a, b, shift);
+    m.positions.push([0.5, 7.0, -3.0]);
+    m
 }
 
 /// Vertices `[v0, v1)` and faces `[f0, f1)` of `m` as a mesh of their own.
