@@ -59,9 +59,10 @@ pub fn face_weight(n: V3, g: V3, floor: f64) -> f64 {
 /// mislabelled face then lies on the plane of its neighbours (a robust, iteratively reweighted
 /// fit). On smooth regions a face's disagreement is noise, not a wrong label, and trusting
 /// some faces less only makes the fit noisier (with the weights on every face of the CAD
-/// shapes: the disc under σ = 0.3 +15%, a jittered cylinder +11%), so under Gaussian noise the weights apply to the crease band of the
-/// filtered normals ([`crate::params::crease_band`]) and fade with the shape's
-/// [`crate::params::flatness`]: `1 − flatness (1 − TRUST_FLOOR)`. Under impulsive noise the
+/// shapes: the disc under σ = 0.3 +15%, a jittered cylinder +11%), so under Gaussian noise
+/// the weights apply to the crease band of the filtered normals
+/// ([`crate::params::crease_band`]) and fade with the shape's [`crate::params::flatness`]:
+/// `1 − flatness (1 − TRUST_FLOOR)`. Under impulsive noise the
 /// faces around a moved vertex disagree everywhere and every face is weighted: the few
 /// moved vertices no longer drag their neighbours.
 pub fn trust_floors(
