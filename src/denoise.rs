@@ -851,9 +851,9 @@ fn discrepancy(problem: &Problem, first: &[V3], restarted: &[V3]) -> ([f64; 3], 
 pub(crate) fn vertex_trust(
     problem: &Problem,
     normals: &[V3],
-    opts: &DenoiseOptions,
+    trust_faces: bool,
 ) -> Option<Vec<f64>> {
-    if !opts.trust_faces {
+    if !trust_faces {
         return None;
     }
     crate::vertex_update::trust_floors(
@@ -913,7 +913,7 @@ fn run_pass(
         }
         let t = Instant::now();
         let mut positions = problem.positions.clone();
-        let floors = vertex_trust(problem, &normals, opts);
+        let floors = vertex_trust(problem, &normals, opts.trust_faces);
         crate::vertex_update::update_vertices(
             topo,
             &problem.faces,

@@ -50,16 +50,7 @@ pub fn run_problem(
     let (normals, report) = filter.run(&mut *progress)?;
     let t = Instant::now();
     // The face floors from the filtered normals, as the CPU path reads them.
-    let floors = trust_faces
-        .then(|| {
-            crate::vertex_update::trust_floors(
-                &problem.topology,
-                &normals,
-                problem.estimate.flatness,
-                problem.estimate.impulsive,
-            )
-        })
-        .flatten();
+    let floors = crate::denoise::vertex_trust(problem, &normals, trust_faces);
     let positions = filter.update_vertices(None, floors.as_deref(), vertex_iterations)?;
     let vertex_seconds = t.elapsed().as_secs_f64();
     Ok(GpuRun {
