@@ -252,6 +252,13 @@ impl Problem {
                     &geometry.areas,
                     &smooth,
                 ),
+                fitted_height_noise: crate::params::fitted_height_noise(
+                    &topology,
+                    &positions,
+                    &mesh.faces,
+                    &geometry.areas,
+                    &smooth,
+                ),
             },
             &mut magnitudes,
         );

@@ -112,8 +112,14 @@ pub struct Estimate {
     /// How plain (free of detail) the shape looks, 0..1 (from `erosion` and
     /// `geometric_erosion`: the larger of [`plainness`] and [`geometric_plainness`]).
     pub plainness: f64,
-    /// [`height_noise`] of the input: median and root mean square.
+    /// The height noise the rule reads, median and root mean square:
+    /// [`curvature_free_height_noise`] of the two below.
     pub height_noise: (f64, f64),
+    /// [`height_noise`] (the umbrella offset) of the input: median and root mean square.
+    pub umbrella_height_noise: (f64, f64),
+    /// [`fitted_height_noise`] of the input (median and root mean square), `None` where too
+    /// few vertices have a two-ring to fit.
+    pub fitted_height_noise: Option<(f64, f64)>,
     /// True when `mean_jump / median_jump` says the noise is impulsive (few large jumps).
     pub impulsive: bool,
     /// Mean length of the jump edges (normalised frame).
@@ -390,6 +396,8 @@ pub struct InputStatistics {
     pub curvature_jump: Option<f64>,
     /// [`height_noise`] of the input: median and root mean square.
     pub height_noise: (f64, f64),
+    /// [`fitted_height_noise`] of the input.
+    pub fitted_height_noise: Option<(f64, f64)>,
 }
 
 /// Estimates α and r from the noisy normals' statistics.
@@ -412,7 +420,8 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
     } else {
         0.0
     };
-    let (height_median, height_rms) = stats.height_noise;
+    let height_noise = curvature_free_height_noise(stats.height_noise, stats.fitted_height_noise);
+    let (height_median, height_rms) = height_noise;
     let height_ratio = if height_median > 0.0 {
         height_rms / height_median
     } else {
@@ -428,7 +437,7 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
             .erosion
             .map_or(0.0, plainness)
             .max(stats.geometric_erosion.map_or(0.0, geometric_plainness)),
-        height_noise: stats.height_noise,
+        height_noise,
         normal_spread: stats.normal_spread,
         mean_edge_length: if stats.n_jump_edges > 0 {
             stats.total_length / stats.n_jump_edges as f64
@@ -451,7 +460,9 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         curvature_jump: stats.curvature_jump,
         flatness: shape.flatness,
         plainness: shape.plainness,
-        height_noise: stats.height_noise,
+        height_noise,
+        umbrella_height_noise: stats.height_noise,
+        fitted_height_noise: stats.fitted_height_noise,
         impulsive,
         mean_edge_length: shape.mean_edge_length,
         alpha,
@@ -520,6 +531,200 @@ pub fn height_noise(
     let mid = ratios.len() / 2;
     let (_, m, _) = ratios.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
     (*m, rms)
+}
+
+/// Where the [`fitted_height_noise`]'s median is below this share of the umbrella's
+/// ([`height_noise`]), the umbrella offset has read the surface's bend, and the rule moves
+/// to the fitted reading, fully at [`BEND_SHARE_FULL`]. On the 21 inputs of
+/// `../shared/data` and 121 generated ones of 3,840 faces or more the share was 0.90–1.58
+/// (bunny at σ = 0.1, where its curvature adds 8%: 0.92; the fit reads creases as noise, so
+/// it is above 1 on CAD parts); on spheres of 108–432 faces under Gaussian noise of σ = 0.1
+/// it was 0.39–0.55, on cylinders of 64–360 faces 0.50–0.80.
+pub const BEND_SHARE_NONE: f64 = 0.85;
+pub const BEND_SHARE_FULL: f64 = 0.65;
+
+/// The height noise the rule reads (median, root mean square): the umbrella offset's
+/// ([`height_noise`]), moved towards the quadric fit's ([`fitted_height_noise`]) where the
+/// latter's median is below [`BEND_SHARE_NONE`] of the former's (a coarse curved surface,
+/// whose bend per edge the umbrella offset reads as noise). Both share its scale, so on fine
+/// meshes, where they agree, nothing changes.
+pub fn curvature_free_height_noise(umbrella: (f64, f64), fitted: Option<(f64, f64)>) -> (f64, f64) {
+    let Some(fitted) = fitted else {
+        return umbrella;
+    };
+    if umbrella.0.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return umbrella;
+    }
+    let w = 1.0 - ramp(fitted.0 / umbrella.0, BEND_SHARE_FULL, BEND_SHARE_NONE);
+    (
+        umbrella.0 * (1.0 - w) + fitted.0 * w,
+        umbrella.1 * (1.0 - w) + fitted.1 * w,
+    )
+}
+
+/// The vertices of `v`'s two-ring (its neighbours and theirs), without `v`, into `out`.
+fn two_ring(topo: &Topology, faces: &[[u32; 3]], v: usize, out: &mut Vec<u32>) {
+    out.clear();
+    for &f in topo.faces_of_vertex(v) {
+        out.extend(faces[f as usize].iter().copied());
+    }
+    out.sort_unstable();
+    out.dedup();
+    let ring = out.len();
+    for i in 0..ring {
+        let w = out[i] as usize;
+        if w == v {
+            continue;
+        }
+        for &f in topo.faces_of_vertex(w) {
+            out.extend(faces[f as usize].iter().copied());
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out.retain(|&w| w as usize != v);
+}
+
+/// The fewest two-ring vertices [`fitted_height_noise`] fits a quadric to (it has 6 unknowns).
+const FIT_MIN_POINTS: usize = 9;
+
+/// The height noise with the surface's curvature taken out: for each vertex, a quadric height
+/// field `z = a + b x + c y + d x² + e x y + f y²` over the tangent plane of `n_v` (as in
+/// [`height_noise`]) is fitted by least squares to its two-ring, without the vertex itself,
+/// and the vertex's residual `|a| / h̄_v` is the noise's reading. [`height_noise`]'s umbrella
+/// offset also reads the surface's own bend, `≈ h̄ / 4R` for a sphere of radius R: on a
+/// 108-face sphere that is three times the offset of Gaussian noise of σ = 0.1 mean edges,
+/// and the rule took the bend for noise and smoothed the sphere into facets. Each residual is
+/// scaled by `√((1 + 1/k) / (1 + s))`, k the vertex's neighbours and `s σ²` the variance of
+/// the fitted `a` under independent height noise of σ (the `(0, 0)` entry of `(XᵀX)⁻¹`), so
+/// that under such noise it reads what the umbrella offset reads on a flat surface. Returns
+/// the median and root mean square, or `None` where fewer than half of the vertices have a
+/// two-ring of [`FIT_MIN_POINTS`] vertices.
+pub fn fitted_height_noise(
+    topo: &Topology,
+    positions: &[V3],
+    faces: &[[u32; 3]],
+    areas: &[f64],
+    smoothed: &[V3],
+) -> Option<(f64, f64)> {
+    use rayon::prelude::*;
+    let mut ratios: Vec<f64> = (0..topo.n_vertices)
+        .into_par_iter()
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(ring, pts), v| {
+                let p = positions[v];
+                let (mut nv, mut len, mut neighbours) = ([0.0; 3], 0.0, 0usize);
+                for &f in topo.faces_of_vertex(v) {
+                    let f = f as usize;
+                    for k in 0..3 {
+                        nv[k] += areas[f] * smoothed[f][k];
+                    }
+                    for &w in &faces[f] {
+                        if w as usize != v {
+                            len += norm(crate::operators::sub(positions[w as usize], p));
+                            neighbours += 1;
+                        }
+                    }
+                }
+                let positive = |x: f64| x.partial_cmp(&0.0) == Some(std::cmp::Ordering::Greater);
+                let l = norm(nv);
+                if !positive(l) {
+                    return None;
+                }
+                let n = [nv[0] / l, nv[1] / l, nv[2] / l];
+                two_ring(topo, faces, v, ring);
+                if ring.len() < FIT_MIN_POINTS {
+                    return None;
+                }
+                // Tangent frame.
+                let a = if n[0].abs() < 0.9 {
+                    [1.0, 0.0, 0.0]
+                } else {
+                    [0.0, 1.0, 0.0]
+                };
+                let t1 = crate::operators::cross(n, a);
+                let t1l = norm(t1);
+                let t1 = [t1[0] / t1l, t1[1] / t1l, t1[2] / t1l];
+                let t2 = crate::operators::cross(n, t1);
+                let mut h = 0.0;
+                for &w in ring.iter() {
+                    h += norm(crate::operators::sub(positions[w as usize], p));
+                }
+                h /= ring.len() as f64;
+                if !(positive(h) && positive(len)) {
+                    return None;
+                }
+                let edge = len / neighbours as f64;
+                // The fit, coordinates in units of h.
+                pts.clear();
+                pts.extend(ring.iter().map(|&w| {
+                    let d = crate::operators::sub(positions[w as usize], p);
+                    let (x, y, z) = (dot(d, t1) / h, dot(d, t2) / h, dot(d, n) / h);
+                    ([1.0, x, y, x * x, x * y, y * y], z)
+                }));
+                let (u, s) = fit_quadric(pts.iter())?;
+                let a0 = u[0];
+                // Neighbours counted once each: the umbrella's mean runs over the faces' other
+                // vertices, two per face, which is each neighbour twice on a closed surface.
+                let k = (neighbours / 2).max(1) as f64;
+                Some(a0.abs() * h / edge * ((1.0 + 1.0 / k) / (1.0 + s)).sqrt())
+            },
+        )
+        .flatten()
+        .collect();
+    if ratios.len() * 2 < topo.n_vertices || ratios.is_empty() {
+        return None;
+    }
+    let rms = (ratios.iter().map(|r| r * r).sum::<f64>() / ratios.len() as f64).sqrt();
+    let mid = ratios.len() / 2;
+    let (_, m, _) = ratios.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    Some((*m, rms))
+}
+
+/// The least-squares quadric through `points` (`(row, z)` pairs) and the `(0, 0)` entry of
+/// `(XᵀX)⁻¹` (the variance factor of the fitted `u[0]`), by Cholesky on the normal equations;
+/// `None` where they are singular or ill-conditioned.
+fn fit_quadric<'a>(points: impl Iterator<Item = &'a ([f64; 6], f64)>) -> Option<([f64; 6], f64)> {
+    let mut m = [[0.0f64; 6]; 6];
+    let mut rhs = [0.0f64; 6];
+    for (row, z) in points {
+        for i in 0..6 {
+            rhs[i] += row[i] * z;
+            for j in 0..6 {
+                m[i][j] += row[i] * row[j];
+            }
+        }
+    }
+    // Cholesky, m = L Lᵀ.
+    let dot_n = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let scale = (0..6).map(|i| m[i][i]).fold(0.0f64, f64::max);
+    let mut l = [[0.0f64; 6]; 6];
+    for j in 0..6 {
+        let d = m[j][j] - dot_n(&l[j][..j], &l[j][..j]);
+        if d.partial_cmp(&(1e-9 * scale)) != Some(std::cmp::Ordering::Greater) {
+            return None;
+        }
+        let d = d.sqrt();
+        l[j][j] = d;
+        for i in j + 1..6 {
+            l[i][j] = (m[i][j] - dot_n(&l[i][..j], &l[j][..j])) / d;
+        }
+    }
+    // L y = b, then Lᵀ u = y, for b = rhs and b = e₀.
+    let solve = |b: [f64; 6]| {
+        let mut y = [0.0; 6];
+        for i in 0..6 {
+            y[i] = (b[i] - dot_n(&l[i][..i], &y[..i])) / l[i][i];
+        }
+        let mut u = [0.0; 6];
+        for i in (0..6).rev() {
+            let above: f64 = (i + 1..6).map(|k| l[k][i] * u[k]).sum();
+            u[i] = (y[i] - above) / l[i][i];
+        }
+        u
+    };
+    Some((solve(rhs), solve([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])[0]))
 }
 
 /// Cube-map resolution of [`normal_spread`]'s histogram: 6 × 12 × 12 bins (≈ 7° each).

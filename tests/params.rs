@@ -1039,3 +1039,85 @@ fn a_reading_of_planes_over_no_area_starts_nothing_again() {
         d.report
     );
 }
+
+#[test]
+fn the_fitted_height_noise_reads_the_noise_and_not_the_bend() {
+    let heights = |m: &Mesh| {
+        let e = estimate(m);
+        (
+            e.umbrella_height_noise.0,
+            e.fitted_height_noise.expect("fitted").0,
+            e.height_noise.0,
+        )
+    };
+    // A clean sphere of 192 faces: its bend per edge lifts the umbrella offset (≈ h / 4R), a
+    // quadric fit to the two-ring takes it out. At 108 faces the two-ring wraps a third of
+    // the sphere and the quadric misses it by half the umbrella's reading.
+    for (n, share) in [(4, 0.3), (3, 0.65)] {
+        let (umbrella, fitted, _) = heights(&generate::sphere(n));
+        eprintln!("clean sphere({n}): umbrella {umbrella:.4}, fitted {fitted:.4}");
+        assert!(umbrella > 0.1, "sphere({n}): umbrella {umbrella}");
+        assert!(
+            fitted < share * umbrella,
+            "sphere({n}): fitted {fitted} vs umbrella {umbrella}"
+        );
+    }
+    let coarse = generate::sphere(3);
+    // Under Gaussian noise of σ = 0.1 mean edges the umbrella reads about three times what
+    // the fit does, and the rule reads the fit's.
+    let (umbrella, fitted, read) = heights(&noisy(&coarse, 0.1, NoiseMode::Normal, 21));
+    assert!(
+        fitted < params::BEND_SHARE_FULL * umbrella,
+        "{fitted} vs {umbrella}"
+    );
+    assert_eq!(read, fitted);
+    // On a fine noisy surface the two agree (both are scaled to the umbrella offset's
+    // deviation under the same noise), and the rule reads the umbrella's as before.
+    for (mesh, sigma) in [(generate::cube(24), 0.2), (generate::sphere(32), 0.3)] {
+        let (umbrella, fitted, read) = heights(&noisy(&mesh, sigma, NoiseMode::Normal, 22));
+        assert!(
+            (fitted / umbrella - 1.0).abs() < 0.1,
+            "σ = {sigma}: fitted {fitted} vs umbrella {umbrella}"
+        );
+        assert_eq!(read, umbrella);
+    }
+}
+
+#[test]
+fn the_height_noise_moves_to_the_fit_only_where_the_umbrella_reads_more() {
+    let read = params::curvature_free_height_noise;
+    assert_eq!(read((0.2, 0.3), None), (0.2, 0.3));
+    assert_eq!(read((0.2, 0.3), Some((0.19, 0.25))), (0.2, 0.3));
+    assert_eq!(read((0.2, 0.3), Some((0.3, 0.4))), (0.2, 0.3));
+    assert_eq!(read((0.2, 0.3), Some((0.1, 0.2))), (0.1, 0.2));
+    // Between the two shares, a continuous blend.
+    let (m, _) = read((0.2, 0.3), Some((0.15, 0.25)));
+    assert!(m > 0.15 && m < 0.2, "{m}");
+    let (a, _) = read(
+        (0.2, 0.3),
+        Some((0.2 * params::BEND_SHARE_NONE - 1e-9, 0.25)),
+    );
+    assert!((a - 0.2).abs() < 1e-6, "{a}");
+}
+
+#[test]
+fn a_coarse_noisy_sphere_comes_out_better_than_its_input() {
+    // 192 faces, Gaussian noise of σ = 0.1 mean edges along the normals: read through the
+    // umbrella offset the bend looked like 2.6 times the noise, α came out a third of what
+    // the fit's reading gives and the output was worse than its input (12.2° against 11.3°).
+    let clean = generate::sphere(4);
+    for seed in [11, 12, 13] {
+        let input = noisy(&clean, 0.1, NoiseMode::Normal, seed);
+        let before = {
+            let a = tvdenoise::metrics::face_normal_angles(&input, &clean).expect("angles");
+            a.iter().sum::<f64>() / a.len() as f64
+        };
+        let problem = Problem::new(&input, "coarse sphere").expect("problem");
+        let after = msae_deg(run_default(&problem), &input, &clean);
+        eprintln!("coarse sphere seed {seed}: {before:.2}° -> {after:.2}°");
+        assert!(
+            after < 0.9 * before,
+            "seed {seed}: {before:.2}° -> {after:.2}°"
+        );
+    }
+}
