@@ -585,6 +585,16 @@ fn two_ring(topo: &Topology, faces: &[[u32; 3]], v: usize, out: &mut Vec<u32>) {
     out.retain(|&w| w as usize != v);
 }
 
+/// The most vertices [`fitted_height_noise`] reads.
+pub const FIT_SAMPLES: usize = 50_000;
+
+/// Whether vertex `v` is in the sample of one in `stride` (a hash of the index, not every
+/// `stride`-th vertex: a generated mesh's numbering has a pattern that a stride follows).
+fn sampled_vertex(v: usize, stride: usize) -> bool {
+    stride <= 1
+        || ((v as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 32).is_multiple_of(stride as u64)
+}
+
 /// The fewest two-ring vertices [`fitted_height_noise`] fits a quadric to (it has 6 unknowns).
 const FIT_MIN_POINTS: usize = 9;
 
@@ -599,7 +609,9 @@ const FIT_MIN_POINTS: usize = 9;
 /// the fitted `a` under independent height noise of σ (the `(0, 0)` entry of `(XᵀX)⁻¹`), so
 /// that under such noise it reads what the umbrella offset reads on a flat surface. Returns
 /// the median and root mean square, or `None` where fewer than half of the vertices have a
-/// two-ring of [`FIT_MIN_POINTS`] vertices.
+/// two-ring of [`FIT_MIN_POINTS`] vertices. On meshes of more than [`FIT_SAMPLES`] vertices
+/// it reads a hashed sample of about that many (a median of 50k readings is good to
+/// about 1%; the fit of all 499k vertices of a 1M-face part took 0.5 s).
 pub fn fitted_height_noise(
     topo: &Topology,
     positions: &[V3],
@@ -608,8 +620,13 @@ pub fn fitted_height_noise(
     smoothed: &[V3],
 ) -> Option<(f64, f64)> {
     use rayon::prelude::*;
+    let stride = topo.n_vertices.div_ceil(FIT_SAMPLES).max(1);
+    let sampled = (0..topo.n_vertices)
+        .filter(|&v| sampled_vertex(v, stride))
+        .count();
     let mut ratios: Vec<f64> = (0..topo.n_vertices)
         .into_par_iter()
+        .filter(|&v| sampled_vertex(v, stride))
         .map_init(
             || (Vec::new(), Vec::new()),
             |(ring, pts), v| {
@@ -673,7 +690,7 @@ pub fn fitted_height_noise(
         )
         .flatten()
         .collect();
-    if ratios.len() * 2 < topo.n_vertices || ratios.is_empty() {
+    if ratios.len() * 2 < sampled || ratios.is_empty() {
         return None;
     }
     let rms = (ratios.iter().map(|r| r * r).sum::<f64>() / ratios.len() as f64).sqrt();
