@@ -488,48 +488,92 @@ pub fn height_noise(
     smoothed: &[V3],
 ) -> (f64, f64) {
     use rayon::prelude::*;
-    let mut ratios: Vec<f64> = (0..topo.n_vertices)
+    let ratios: Vec<f64> = (0..topo.n_vertices)
         .into_par_iter()
         .filter_map(|v| {
+            let star = VertexStar::new(topo, positions, faces, areas, smoothed, v)?;
             let p = positions[v];
-            let (mut nv, mut c, mut len, mut count) = ([0.0; 3], [0.0; 3], 0.0, 0.0);
+            let mut c = [0.0; 3];
             for &f in topo.faces_of_vertex(v) {
-                let f = f as usize;
-                for k in 0..3 {
-                    nv[k] += areas[f] * smoothed[f][k];
-                }
-                for &w in &faces[f] {
+                for &w in &faces[f as usize] {
                     if w as usize != v {
                         let q = positions[w as usize];
                         for k in 0..3 {
                             c[k] += q[k];
                         }
-                        len += crate::operators::norm(crate::operators::sub(q, p));
-                        count += 1.0;
                     }
                 }
             }
-            let l = crate::operators::norm(nv);
-            if count == 0.0
-                || l.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
-                || len.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
-            {
-                return None;
-            }
+            let count = star.neighbours as f64;
             let d = [
                 c[0] / count - p[0],
                 c[1] / count - p[1],
                 c[2] / count - p[2],
             ];
-            Some((crate::operators::dot(d, nv) / l).abs() / (len / count))
+            Some((crate::operators::dot(d, star.normal) / star.normal_length).abs() / star.edge())
         })
         .collect();
-    if ratios.is_empty() {
+    median_and_rms(ratios)
+}
+
+/// What [`height_noise`] and [`fitted_height_noise`] read around one vertex: the area-weighted
+/// sum of the averaged face normals over its faces, its length, and the summed lengths and
+/// count of the edges to the faces' other vertices (two per face).
+struct VertexStar {
+    normal: V3,
+    normal_length: f64,
+    edge_sum: f64,
+    neighbours: usize,
+}
+
+impl VertexStar {
+    /// `None` for a vertex with no faces, a zero normal sum or zero-length edges.
+    fn new(
+        topo: &Topology,
+        positions: &[V3],
+        faces: &[[u32; 3]],
+        areas: &[f64],
+        smoothed: &[V3],
+        v: usize,
+    ) -> Option<Self> {
+        let p = positions[v];
+        let (mut normal, mut edge_sum, mut neighbours) = ([0.0; 3], 0.0, 0usize);
+        for &f in topo.faces_of_vertex(v) {
+            let f = f as usize;
+            for k in 0..3 {
+                normal[k] += areas[f] * smoothed[f][k];
+            }
+            for &w in &faces[f] {
+                if w as usize != v {
+                    edge_sum += norm(crate::operators::sub(positions[w as usize], p));
+                    neighbours += 1;
+                }
+            }
+        }
+        let normal_length = norm(normal);
+        let positive = |x: f64| x.partial_cmp(&0.0) == Some(std::cmp::Ordering::Greater);
+        (neighbours > 0 && positive(normal_length) && positive(edge_sum)).then_some(Self {
+            normal,
+            normal_length,
+            edge_sum,
+            neighbours,
+        })
+    }
+
+    /// The mean edge length `h̄_v`.
+    fn edge(&self) -> f64 {
+        self.edge_sum / self.neighbours as f64
+    }
+}
+
+/// The median and the root mean square of `values`; zeros for none.
+fn median_and_rms(mut values: Vec<f64>) -> (f64, f64) {
+    if values.is_empty() {
         return (0.0, 0.0);
     }
-    let rms = (ratios.iter().map(|r| r * r).sum::<f64>() / ratios.len() as f64).sqrt();
-    let mid = ratios.len() / 2;
-    let (_, m, _) = ratios.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+    let rms = (values.iter().map(|r| r * r).sum::<f64>() / values.len() as f64).sqrt();
+    let mid = values.len() / 2;
+    let (_, m, _) = values.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
     (*m, rms)
 }
 
@@ -624,32 +668,16 @@ pub fn fitted_height_noise(
     let sampled = (0..topo.n_vertices)
         .filter(|&v| sampled_vertex(v, stride))
         .count();
-    let mut ratios: Vec<f64> = (0..topo.n_vertices)
+    let ratios: Vec<f64> = (0..topo.n_vertices)
         .into_par_iter()
         .filter(|&v| sampled_vertex(v, stride))
         .map_init(
             || (Vec::new(), Vec::new()),
             |(ring, pts), v| {
                 let p = positions[v];
-                let (mut nv, mut len, mut neighbours) = ([0.0; 3], 0.0, 0usize);
-                for &f in topo.faces_of_vertex(v) {
-                    let f = f as usize;
-                    for k in 0..3 {
-                        nv[k] += areas[f] * smoothed[f][k];
-                    }
-                    for &w in &faces[f] {
-                        if w as usize != v {
-                            len += norm(crate::operators::sub(positions[w as usize], p));
-                            neighbours += 1;
-                        }
-                    }
-                }
-                let positive = |x: f64| x.partial_cmp(&0.0) == Some(std::cmp::Ordering::Greater);
-                let l = norm(nv);
-                if !positive(l) {
-                    return None;
-                }
-                let n = [nv[0] / l, nv[1] / l, nv[2] / l];
+                let star = VertexStar::new(topo, positions, faces, areas, smoothed, v)?;
+                let l = star.normal_length;
+                let n = star.normal.map(|c| c / l);
                 two_ring(topo, faces, v, ring);
                 if ring.len() < FIT_MIN_POINTS {
                     return None;
@@ -669,10 +697,10 @@ pub fn fitted_height_noise(
                     h += norm(crate::operators::sub(positions[w as usize], p));
                 }
                 h /= ring.len() as f64;
-                if !(positive(h) && positive(len)) {
+                if h.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
                     return None;
                 }
-                let edge = len / neighbours as f64;
+                let edge = star.edge();
                 // The fit, coordinates in units of h.
                 pts.clear();
                 pts.extend(ring.iter().map(|&w| {
@@ -684,7 +712,7 @@ pub fn fitted_height_noise(
                 let a0 = u[0];
                 // Neighbours counted once each: the umbrella's mean runs over the faces' other
                 // vertices, two per face, which is each neighbour twice on a closed surface.
-                let k = (neighbours / 2).max(1) as f64;
+                let k = (star.neighbours / 2).max(1) as f64;
                 Some(a0.abs() * h / edge * ((1.0 + 1.0 / k) / (1.0 + s)).sqrt())
             },
         )
@@ -693,10 +721,7 @@ pub fn fitted_height_noise(
     if ratios.len() * 2 < sampled || ratios.is_empty() {
         return None;
     }
-    let rms = (ratios.iter().map(|r| r * r).sum::<f64>() / ratios.len() as f64).sqrt();
-    let mid = ratios.len() / 2;
-    let (_, m, _) = ratios.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-    Some((*m, rms))
+    Some(median_and_rms(ratios))
 }
 
 /// The least-squares quadric through `points` (`(row, z)` pairs) and the `(0, 0)` entry of
