@@ -404,6 +404,14 @@ pub struct DenoiseReport {
     /// (α and r above are those): tried where it reads plainer than the input did, kept where
     /// the plain output's [`crate::params::normal_displacement`] is the nearer to the noise's.
     pub plain_restart: bool,
+    /// Whether the first pass was run again with the parameters of a detailed surface and
+    /// kept: the input read plain, but the plain output's
+    /// [`crate::params::normal_displacement`] was over
+    /// [`crate::params::PLAIN_DISPLACEMENT_MAX`] × the noise's (α and r above are those).
+    pub detail_restart: bool,
+    /// Where the detailed restart was tried: the displacement of the output it started from,
+    /// of the restarted one, and the target, as in [`DenoiseReport::displacements`].
+    pub detail_displacements: Option<[f64; 3]>,
     /// Where the plain or the curved restart was tried: the displacement of the first output,
     /// of the restarted one, and the target ([`crate::params::DISCREPANCY_FACTOR`] × height
     /// noise); the restart is kept where the restarted one is the nearer and not over 1.1×.
@@ -688,6 +696,42 @@ pub fn run(
                     (normals, positions) = (n, p);
                 }
             }
+            // The converse: on a surface the input read as plain, an output (the first, or
+            // the plain restart's where it was dropped) that moved the surface further than the
+            // noise did has lost detail at the noise's scale (bumps a few edges wide erode like
+            // noise): the first pass is run again with the parameters of a detailed surface.
+            if e.flatness < 0.5 && e.plainness > 0.0 && !e.impulsive {
+                let (d, target) = displacement_and_target(problem, &positions);
+                if d > crate::params::PLAIN_DISPLACEMENT_MAX * target {
+                    let shape = crate::params::ShapeClass {
+                        plainness: 0.0,
+                        ..e.shape()
+                    };
+                    let detailed = crate::params::default_parameters(e.x, shape);
+                    let candidate = Candidate {
+                        params: detailed,
+                        kind: RestartKind::Detailed,
+                        positions: &positions,
+                    };
+                    // Its displacements go to their own field; the plain restart's stay.
+                    let plain_tried = report.displacements.take();
+                    let outcome = restart(
+                        problem,
+                        &candidate,
+                        &opts_out,
+                        device,
+                        progress,
+                        &mut report,
+                    )?;
+                    report.detail_displacements = report.displacements.take();
+                    report.displacements = plain_tried;
+                    if let Restarted::Kept(n, p) = outcome {
+                        (alpha, r) = detailed;
+                        report.detail_restart = true;
+                        (normals, positions) = (n, p);
+                    }
+                }
+            }
             if e.tangential_noise() {
                 // Noise with a strong tangential part: one more refinement pass.
                 opts_out.passes = opts.passes + crate::params::TANGENTIAL_EXTRA_PASSES;
@@ -752,6 +796,9 @@ struct Candidate<'a> {
 enum RestartKind {
     /// A smooth shape's, with the plainness of its first output.
     Plain,
+    /// A smooth shape read as plain whose first output moved the surface further than the
+    /// noise did: the parameters of the same shape with plainness 0.
+    Detailed,
     /// A mostly curved CAD shape's ([`crate::params::curved_parameters`]).
     Curved,
     /// A shape read as smooth whose first output has planes: the curved parameters from the
@@ -797,8 +844,16 @@ fn restart(
     let (d, mut keep) = discrepancy(problem, first, &positions);
     let mut faceted = false;
     report.displacements = Some(d);
-    if candidate.kind == RestartKind::SmoothWithPlanes {
-        keep = d[1] <= crate::params::PLAIN_DISPLACEMENT_MAX * d[2];
+    match candidate.kind {
+        RestartKind::SmoothWithPlanes => {
+            keep = d[1] <= crate::params::PLAIN_DISPLACEMENT_MAX * d[2];
+        }
+        // The first (plain) output is over the bound: the detailed one is kept where it is
+        // within it, or else the nearer.
+        RestartKind::Detailed => {
+            keep |= d[1] <= crate::params::PLAIN_DISPLACEMENT_MAX * d[2];
+        }
+        RestartKind::Plain | RestartKind::Curved => {}
     }
     if candidate.kind == RestartKind::Curved {
         // A side cut into facets has many more creases than the first output.
@@ -834,22 +889,27 @@ fn restart(
 /// [`crate::params::PLAIN_DISPLACEMENT_MAX`] times it (an output that moved the surface further
 /// than the noise did has taken away some of the shape).
 fn discrepancy(problem: &Problem, first: &[V3], restarted: &[V3]) -> ([f64; 3], bool) {
-    let e = &problem.estimate;
-    let moved = |q: &[V3]| {
-        crate::params::normal_displacement(
-            &problem.topology,
-            &problem.faces,
-            &problem.positions,
-            q,
-            e.mean_edge_length,
-        )
-    };
-    let target = crate::params::DISCREPANCY_FACTOR * e.height_noise.0;
-    let (d_first, d_restarted) = (moved(first), moved(restarted));
+    let (d_first, target) = displacement_and_target(problem, first);
+    let (d_restarted, _) = displacement_and_target(problem, restarted);
     let miss = |d: f64| (d.max(1e-12) / target.max(1e-12)).ln().abs();
     let keep = d_restarted <= crate::params::PLAIN_DISPLACEMENT_MAX * target
         && miss(d_restarted) < miss(d_first);
     ([d_first, d_restarted, target], keep)
+}
+
+/// An output's [`crate::params::normal_displacement`] from the input (positions in the
+/// normalised frame) and the noise's own, [`crate::params::DISCREPANCY_FACTOR`] × the median
+/// height noise.
+fn displacement_and_target(problem: &Problem, output: &[V3]) -> (f64, f64) {
+    let e = &problem.estimate;
+    let d = crate::params::normal_displacement(
+        &problem.topology,
+        &problem.faces,
+        &problem.positions,
+        output,
+        e.mean_edge_length,
+    );
+    (d, crate::params::DISCREPANCY_FACTOR * e.height_noise.0)
 }
 
 /// The vertex update's face floors for one pass ([`crate::vertex_update::trust_floors`], read

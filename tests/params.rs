@@ -27,6 +27,12 @@ fn msae_deg(d: tvdenoise::denoise::Denoised, input: &Mesh, clean: &Mesh) -> f64 
     a.iter().sum::<f64>() / a.len() as f64
 }
 
+/// Mean face-normal angle (degrees) of `mesh` itself (a noisy input) against the clean mesh.
+fn msae_deg_of(mesh: &Mesh, clean: &Mesh) -> f64 {
+    let a = tvdenoise::metrics::face_normal_angles(mesh, clean).expect("angles");
+    a.iter().sum::<f64>() / a.len() as f64
+}
+
 /// The default run on `problem`.
 fn run_default(problem: &Problem) -> tvdenoise::denoise::Denoised {
     let opts = tvdenoise::denoise::DenoiseOptions::default();
@@ -261,6 +267,54 @@ fn a_smooth_surface_read_as_detailed_is_restarted_plain_where_the_noise_says_so(
         "{d_plain} vs {target}"
     );
     assert!(!default.report.plain_restart);
+}
+
+#[test]
+fn a_surface_read_as_plain_that_loses_its_detail_is_restarted_detailed() {
+    // A bumpy sphere of 6.9k faces whose bumps are four to five edges wide: under σ = 0.1 the
+    // averaging erodes them like noise and the input reads plain, but the plain output moves
+    // the surface further than the noise did (it takes the bumps away).
+    let clean = generate::bumpy_sphere(24, 0.03, 12.0);
+    let input = noisy(&clean, 0.1, NoiseMode::Normal, 3);
+    let problem = Problem::new(&input, "bumpy").expect("problem");
+    assert!(problem.estimate.plainness > 0.99, "{:?}", problem.estimate);
+    let default = run_default(&problem);
+    assert!(
+        default.report.detail_restart,
+        "{:?}",
+        default.report.detail_displacements
+    );
+    let [d_plain, d_detailed, target] = default.report.detail_displacements.expect("tried");
+    assert!(
+        d_plain > params::PLAIN_DISPLACEMENT_MAX * target
+            && d_detailed <= params::PLAIN_DISPLACEMENT_MAX * target,
+        "{d_plain} {d_detailed} {target}"
+    );
+    // The input's (plain) parameters, given: no restart, and the bumps are gone.
+    let given = run_at(&problem, problem.estimate.alpha, problem.estimate.r);
+    assert!(!given.report.detail_restart);
+    let noisy_err = msae_deg_of(&input, &clean);
+    let err = |d| msae_deg(d, &input, &clean);
+    let (detailed, plain) = (err(default), err(given));
+    eprintln!(
+        "bumpy sphere σ = 0.1: input {noisy_err:.3}°, restarted detailed {detailed:.3}°, plain {plain:.3}°"
+    );
+    assert!(
+        plain > noisy_err,
+        "{plain:.3}° vs the input's {noisy_err:.3}°"
+    );
+    assert!(
+        detailed < 0.7 * noisy_err,
+        "{detailed:.3}° vs {noisy_err:.3}°"
+    );
+
+    // A plain sphere under the same noise: its plain output moves the surface no further than
+    // the noise did, and stays.
+    let input = noisy(&generate::sphere(24), 0.1, NoiseMode::Normal, 3);
+    let problem = Problem::new(&input, "sphere").expect("problem");
+    assert!(problem.estimate.plainness > 0.99);
+    let default = run_default(&problem);
+    assert!(!default.report.detail_restart, "{:?}", default.report);
 }
 
 #[test]
@@ -1022,10 +1076,7 @@ fn a_reading_of_planes_over_no_area_starts_nothing_again() {
         !r.curved_restart && !r.planar_restart && !r.smooth_with_planes,
         "{r:?}"
     );
-    let before = {
-        let a = tvdenoise::metrics::face_normal_angles(&input, &clean).expect("angles");
-        a.iter().sum::<f64>() / a.len() as f64
-    };
+    let before = msae_deg_of(&input, &clean);
     let after = msae_deg(d, &input, &clean);
     assert!(after < before, "MSAE {before:.2} -> {after:.2} deg");
 
@@ -1108,10 +1159,7 @@ fn a_coarse_noisy_sphere_comes_out_better_than_its_input() {
     let clean = generate::sphere(4);
     for seed in [11, 12, 13] {
         let input = noisy(&clean, 0.1, NoiseMode::Normal, seed);
-        let before = {
-            let a = tvdenoise::metrics::face_normal_angles(&input, &clean).expect("angles");
-            a.iter().sum::<f64>() / a.len() as f64
-        };
+        let before = msae_deg_of(&input, &clean);
         let problem = Problem::new(&input, "coarse sphere").expect("problem");
         let after = msae_deg(run_default(&problem), &input, &clean);
         eprintln!("coarse sphere seed {seed}: {before:.2}° -> {after:.2}°");

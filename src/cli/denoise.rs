@@ -312,6 +312,13 @@ fn print_summary(s: &Summary) {
             tvdenoise::params::DETAIL_PLAIN
         );
     }
+    if let Some([plain, detailed, target]) = r.detail_displacements {
+        println!(
+            "detail lost: read plain, but the output moved the surface by {plain:.3} against the noise's {target:.3} (edge lengths; over {}x), so the first pass was run again with a detailed surface's alpha and r: it moved it by {detailed:.3}, and the {} output is kept",
+            tvdenoise::params::PLAIN_DISPLACEMENT_MAX,
+            if r.detail_restart { "detailed" } else { "plain" }
+        );
+    }
     if let (true, Some(e)) = (r.tangential_noise, &r.estimate) {
         println!(
             "noise: largely tangential (mean jump / height noise {:.2} >= {}), so {} passes",
@@ -330,6 +337,7 @@ fn print_summary(s: &Summary) {
                 (p.planar_restart, ", planar restart"),
                 (p.curved_restart, ", curved restart"),
                 (p.plain_restart, ", plain restart"),
+                (p.detail_restart, ", detailed restart"),
             ]
             .iter()
             .filter(|(on, _)| *on)
