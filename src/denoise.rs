@@ -235,8 +235,16 @@ impl Problem {
                 &normals_in,
             )
         });
+        let (height_noise, height_tail) = crate::params::height_noise_and_tail(
+            &topology,
+            &positions,
+            &mesh.faces,
+            &geometry.areas,
+            &smooth,
+        );
         let estimate = estimate(
             crate::params::InputStatistics {
+                n_vertices: topology.n_vertices,
                 n_edges: topology.edges.len(),
                 tv_energy: tv,
                 total_length,
@@ -245,13 +253,8 @@ impl Problem {
                 erosion,
                 geometric_erosion: geometric.map(|g| g.0),
                 curvature_jump: geometric.map(|g| g.1),
-                height_noise: crate::params::height_noise(
-                    &topology,
-                    &positions,
-                    &mesh.faces,
-                    &geometry.areas,
-                    &smooth,
-                ),
+                height_noise,
+                height_tail,
                 fitted_height_noise: crate::params::fitted_height_noise(
                     &topology,
                     &positions,

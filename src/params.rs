@@ -120,6 +120,9 @@ pub struct Estimate {
     /// [`fitted_height_noise`] of the input (median and root mean square), `None` where too
     /// few vertices have a two-ring to fit.
     pub fitted_height_noise: Option<(f64, f64)>,
+    /// [`height_noise_and_tail`]'s tail ratio of the input (80th percentile of the umbrella
+    /// offsets over their median).
+    pub height_tail: f64,
     /// True when `mean_jump / median_jump` says the noise is impulsive (few large jumps).
     pub impulsive: bool,
     /// Mean length of the jump edges (normalised frame).
@@ -200,9 +203,28 @@ const IMPULSIVE_RATIO: f64 = 1.8;
 /// 1.29–3.20 (over 3 only at σ = 0.05, where the creases' few vertices make the root mean
 /// square), the 50 impulsive ones 2.31–17.8 (45 of them over 3.8). Of the 373 only that
 /// cylinder changes its reading (47 of the 50 are now read as impulsive; of the three left, two
-/// have 30% of their vertices moved, and on an igea sample the median vertex moved too: 2.63).
+/// have 30% of their vertices moved, which [`IMPULSIVE_TAIL_RATIO`] reads, and on an igea
+/// sample the median vertex moved too: 2.63).
 const IMPULSIVE_HEIGHT_RATIO: f64 = 3.8;
 const IMPULSIVE_RATIO_WITH_HEIGHT: f64 = 1.5;
+
+/// The quantile of [`height_noise`]'s offsets that [`IMPULSIVE_TAIL_RATIO`] reads.
+pub const HEIGHT_TAIL_QUANTILE: f64 = 0.8;
+/// Impulsive noise on many vertices (20–30% of them, the `noise` command's default): the
+/// median vertex is one whose offset comes only from its moved neighbours, the top fifth are
+/// moved ones, so the offsets' 80th percentile over their median is far above a Gaussian's,
+/// while neither the jump ratio (1.31–1.53) nor the root mean square over the median (2.4–2.7)
+/// tells it. Above this the noise is read as impulsive. Measured on 613 inputs (the tables of
+/// README "Parameters", `../shared/data` and two sweeps of other levels): Gaussian noise
+/// (σ = 0.05 to 0.5, along the normals and isotropic, smooth and CAD shapes) 1.33–2.22 (over
+/// 2 only on CAD shapes at σ ≤ 0.07, where the creases' vertices make the tail); impulsive
+/// noise on CAD shapes 2.60–13.6 with 10–30% of the vertices moved (2.67–3.39 at 30%), on
+/// smooth ones 1.55–8.6 (the bend lifts the median).
+pub const IMPULSIVE_TAIL_RATIO: f64 = 2.4;
+/// Below this many vertices the tail test is not made: a coarse shape's creases and bends
+/// alone fill the top fifth of the offsets (Gaussian noise on 61–526 vertices read 2.41–4.54,
+/// and a 61-vertex lens under σ = 0.1 read as impulsive came out at 14.7° against 5.4°).
+pub const IMPULSIVE_TAIL_MIN_VERTICES: usize = 1000;
 
 /// Range of x over which the printed cubics (16), (17) are used; outside it they turn over
 /// (both go negative near x = 5000), so α is extended in proportion to x and r held.
@@ -383,6 +405,7 @@ const R_SMOOTH_LOW: f64 = 0.05;
 /// The noisy normals' statistics [`estimate`] reads.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InputStatistics {
+    pub n_vertices: usize,
     pub n_edges: usize,
     /// Vectorial TV of the noisy normals (eq. 6).
     pub tv_energy: f64,
@@ -396,6 +419,8 @@ pub struct InputStatistics {
     pub curvature_jump: Option<f64>,
     /// [`height_noise`] of the input: median and root mean square.
     pub height_noise: (f64, f64),
+    /// [`height_noise_and_tail`]'s tail ratio of the input.
+    pub height_tail: f64,
     /// [`fitted_height_noise`] of the input.
     pub fitted_height_noise: Option<(f64, f64)>,
 }
@@ -428,7 +453,9 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         0.0
     };
     let impulsive = jump_ratio > IMPULSIVE_RATIO
-        || height_ratio > IMPULSIVE_HEIGHT_RATIO && jump_ratio > IMPULSIVE_RATIO_WITH_HEIGHT;
+        || height_ratio > IMPULSIVE_HEIGHT_RATIO && jump_ratio > IMPULSIVE_RATIO_WITH_HEIGHT
+        || stats.n_vertices >= IMPULSIVE_TAIL_MIN_VERTICES
+            && stats.height_tail > IMPULSIVE_TAIL_RATIO;
     let shape = ShapeClass {
         mean_jump,
         impulsive,
@@ -463,6 +490,7 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         height_noise,
         umbrella_height_noise: stats.height_noise,
         fitted_height_noise: stats.fitted_height_noise,
+        height_tail: stats.height_tail,
         impulsive,
         mean_edge_length: shape.mean_edge_length,
         alpha,
@@ -487,8 +515,20 @@ pub fn height_noise(
     areas: &[f64],
     smoothed: &[V3],
 ) -> (f64, f64) {
+    height_noise_and_tail(topo, positions, faces, areas, smoothed).0
+}
+
+/// [`height_noise`] and, from the same offsets, their [`HEIGHT_TAIL_QUANTILE`] over their
+/// median (the impulsive test's [`IMPULSIVE_TAIL_RATIO`]; 0 where the median is 0).
+pub fn height_noise_and_tail(
+    topo: &crate::topology::Topology,
+    positions: &[V3],
+    faces: &[[u32; 3]],
+    areas: &[f64],
+    smoothed: &[V3],
+) -> ((f64, f64), f64) {
     use rayon::prelude::*;
-    let ratios: Vec<f64> = (0..topo.n_vertices)
+    let mut ratios: Vec<f64> = (0..topo.n_vertices)
         .into_par_iter()
         .filter_map(|v| {
             let star = VertexStar::new(topo, positions, faces, areas, smoothed, v)?;
@@ -513,7 +553,16 @@ pub fn height_noise(
             Some((crate::operators::dot(d, star.normal) / star.normal_length).abs() / star.edge())
         })
         .collect();
-    median_and_rms(ratios)
+    let tail = if ratios.is_empty() {
+        0.0
+    } else {
+        let k = ((ratios.len() - 1) as f64 * HEIGHT_TAIL_QUANTILE).round() as usize;
+        let (_, q, _) = ratios.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
+        *q
+    };
+    let (median, rms) = median_and_rms(ratios);
+    let ratio = if median > 0.0 { tail / median } else { 0.0 };
+    ((median, rms), ratio)
 }
 
 /// What [`height_noise`] and [`fitted_height_noise`] read around one vertex: the area-weighted

@@ -941,6 +941,59 @@ fn impulsive_noise_on_a_curved_side_is_read_by_the_heights() {
 }
 
 #[test]
+fn impulsive_noise_on_many_vertices_is_read_by_the_heights_tail() {
+    // A cube of 3k faces with 30% of its vertices moved by σ = 0.5 (the `noise` command's
+    // default fraction): the jump ratio (≈ 1.4) and the heights' root mean square over their
+    // median (≈ 2.5) both read Gaussian, but the top fifth of the offsets are the moved
+    // vertices, far above the median.
+    let clean = generate::cube(16);
+    let moved = |sigma, fraction, seed| {
+        add_noise(
+            &clean,
+            &NoiseOptions {
+                sigma,
+                mode: NoiseMode::Impulsive,
+                fraction,
+                seed,
+            },
+        )
+        .expect("noise")
+    };
+    let input = moved(0.5, 0.3, 23);
+    let problem = Problem::new(&input, "cube").expect("problem");
+    let e = problem.estimate;
+    eprintln!(
+        "cube, 30% moved: jump ratio {:.3}, height ratio {:.2}, tail {:.2}",
+        e.mean_jump / e.median_jump,
+        e.height_noise.1 / e.height_noise.0,
+        e.height_tail
+    );
+    assert!(
+        e.height_tail > params::IMPULSIVE_TAIL_RATIO && e.impulsive,
+        "{e:?}"
+    );
+    let before = msae_deg_of(&input, &clean);
+    let after = msae_deg(run_default(&problem), &input, &clean);
+    // Read as Gaussian it got 5.8° from 18.4° (α twice the impulsive reading's).
+    eprintln!("cube, 30% moved: {before:.2}° -> {after:.3}°");
+    assert!(after < 0.1 * before, "{before:.2}° -> {after:.3}°");
+    // Gaussian noise on the same cube, down to σ = 0.05 where its creases make the tail.
+    for (sigma, seed) in [(0.05, 24), (0.1, 25), (0.3, 26)] {
+        let g = estimate(&noisy(&clean, sigma, NoiseMode::Normal, seed));
+        assert!(
+            g.height_tail < params::IMPULSIVE_TAIL_RATIO && !g.impulsive,
+            "σ = {sigma}: {g:?}"
+        );
+    }
+    // A coarse block (138 vertices): its creases alone fill the tail, so the test is not made.
+    let coarse = estimate(&noisy(&generate::block(4), 0.1, NoiseMode::Normal, 11));
+    assert!(
+        coarse.height_tail > params::IMPULSIVE_TAIL_RATIO && !coarse.impulsive,
+        "{coarse:?}"
+    );
+}
+
+#[test]
 fn smooth_normals_is_the_area_weighted_mean_over_each_faces_neighbours() {
     // The reference: each round, every face's normal becomes the renormalised sum of its own
     // times its area and each neighbour's (across a jump edge, its sign σ_e applied) times the
