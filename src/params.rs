@@ -553,6 +553,8 @@ pub fn height_noise_and_tail(
             Some((crate::operators::dot(d, star.normal) / star.normal_length).abs() / star.edge())
         })
         .collect();
+    // The root mean square first, summed in the offsets' own order.
+    let (median, rms) = median_and_rms(&mut ratios);
     let tail = if ratios.is_empty() {
         0.0
     } else {
@@ -560,7 +562,6 @@ pub fn height_noise_and_tail(
         let (_, q, _) = ratios.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
         *q
     };
-    let (median, rms) = median_and_rms(ratios);
     let ratio = if median > 0.0 { tail / median } else { 0.0 };
     ((median, rms), ratio)
 }
@@ -616,7 +617,7 @@ impl VertexStar {
 }
 
 /// The median and the root mean square of `values`; zeros for none.
-fn median_and_rms(mut values: Vec<f64>) -> (f64, f64) {
+fn median_and_rms(values: &mut [f64]) -> (f64, f64) {
     if values.is_empty() {
         return (0.0, 0.0);
     }
@@ -717,7 +718,7 @@ pub fn fitted_height_noise(
     let sampled = (0..topo.n_vertices)
         .filter(|&v| sampled_vertex(v, stride))
         .count();
-    let ratios: Vec<f64> = (0..topo.n_vertices)
+    let mut ratios: Vec<f64> = (0..topo.n_vertices)
         .into_par_iter()
         .filter(|&v| sampled_vertex(v, stride))
         .map_init(
@@ -770,7 +771,7 @@ pub fn fitted_height_noise(
     if ratios.len() * 2 < sampled || ratios.is_empty() {
         return None;
     }
-    Some(median_and_rms(ratios))
+    Some(median_and_rms(&mut ratios))
 }
 
 /// The least-squares quadric through `points` (`(row, z)` pairs) and the `(0, 0)` entry of
