@@ -699,10 +699,11 @@ pub fn run(
                     (normals, positions) = (n, p);
                 }
             }
-            // The converse: on a surface the input read as plain, an output (the first, or
-            // the plain restart's where it was dropped) that moved the surface further than the
-            // noise did has lost detail at the noise's scale (bumps a few edges wide erode like
-            // noise): the first pass is run again with the parameters of a detailed surface.
+            // The converse: on a surface the input read as plain, an output that moved the
+            // surface further than the noise did has lost detail at the noise's scale (bumps a
+            // few edges wide erode like noise): the first pass is run again with the parameters
+            // of a detailed surface. (The output checked is the first pass's: a kept plain
+            // restart is within the bound by its own check.)
             if e.flatness < 0.5 && e.plainness > 0.0 && !e.impulsive {
                 let (d, target) = displacement_and_target(problem, &positions);
                 if d > crate::params::PLAIN_DISPLACEMENT_MAX * target {
