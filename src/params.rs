@@ -218,8 +218,11 @@ pub const HEIGHT_TAIL_QUANTILE: f64 = 0.8;
 /// README "Parameters", `../shared/data` and two sweeps of other levels): Gaussian noise
 /// (σ = 0.05 to 0.5, along the normals and isotropic, smooth and CAD shapes) 1.33–2.22 (over
 /// 2 only on CAD shapes at σ ≤ 0.07, where the creases' vertices make the tail); impulsive
-/// noise on CAD shapes 2.60–13.6 with 10–30% of the vertices moved (2.67–3.39 at 30%), on
-/// smooth ones 1.55–8.6 (the bend lifts the median).
+/// noise on CAD shapes 2.60–13.6 with 10–30% of the vertices moved (2.67–3.39 at 30%). Read
+/// on piecewise-flat shapes only (flatness ≥ 0.5): on smooth ones the bend lifts the median
+/// (impulsive noise 1.55–8.6), and there the organic impulsive α, fitted at 10% moved,
+/// smoothed too hard at 30% (bunny, σ = 0.3: 5.97° against 5.28° read as Gaussian, oracle
+/// 5.17°).
 pub const IMPULSIVE_TAIL_RATIO: f64 = 2.4;
 /// Below this many vertices the tail test is not made: a coarse shape's creases and bends
 /// alone fill the top fifth of the offsets (Gaussian noise on 61–526 vertices read 2.41–4.54,
@@ -452,14 +455,16 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
     } else {
         0.0
     };
+    let flatness = flatness(stats.normal_spread);
     let impulsive = jump_ratio > IMPULSIVE_RATIO
         || height_ratio > IMPULSIVE_HEIGHT_RATIO && jump_ratio > IMPULSIVE_RATIO_WITH_HEIGHT
-        || stats.n_vertices >= IMPULSIVE_TAIL_MIN_VERTICES
+        || flatness >= 0.5
+            && stats.n_vertices >= IMPULSIVE_TAIL_MIN_VERTICES
             && stats.height_tail > IMPULSIVE_TAIL_RATIO;
     let shape = ShapeClass {
         mean_jump,
         impulsive,
-        flatness: flatness(stats.normal_spread),
+        flatness,
         plainness: stats
             .erosion
             .map_or(0.0, plainness)

@@ -985,6 +985,24 @@ fn impulsive_noise_on_many_vertices_is_read_by_the_heights_tail() {
             "σ = {sigma}: {g:?}"
         );
     }
+    // A smooth shape: the test is not made (the bend lifts the median, and the organic
+    // impulsive α smooths too hard at 30%).
+    let bumpy = add_noise(
+        &generate::bumpy_sphere(32, 0.015, 12.0),
+        &NoiseOptions {
+            sigma: 0.5,
+            mode: NoiseMode::Impulsive,
+            fraction: 0.3,
+            seed: 31,
+        },
+    )
+    .expect("noise");
+    let smooth = estimate(&bumpy);
+    assert!(
+        smooth.flatness < 0.5 && smooth.height_tail > params::IMPULSIVE_TAIL_RATIO,
+        "{smooth:?}"
+    );
+    assert!(!smooth.impulsive, "{smooth:?}");
     // A coarse block (138 vertices): its creases alone fill the tail, so the test is not made.
     let coarse = estimate(&noisy(&generate::block(4), 0.1, NoiseMode::Normal, 11));
     assert!(
