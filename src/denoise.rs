@@ -84,8 +84,10 @@ pub struct DenoiseOptions {
     pub repair_folds: bool,
     /// Weight the faces of the vertex update by how well they fit their filtered normal
     /// ([`crate::vertex_update::trust_floors`]; not in the paper): along the creases of a
-    /// piecewise-flat shape and everywhere under impulsive noise. On by default; off is Sun
-    /// et al.'s update as published.
+    /// piecewise-flat shape and everywhere under impulsive noise; and under impulsive noise
+    /// on a detailed surface, keep the vertices the noise did not move at their input
+    /// positions ([`Problem::impulse_candidates`]). On by default; off is Sun et al.'s update
+    /// as published.
     pub trust_faces: bool,
     /// Passes of the whole method (not in the paper, which makes one): pass k ≥ 2 takes the
     /// previous output as its input, with α multiplied by [`REFINE_ALPHA_FACTOR`] per pass.
@@ -176,6 +178,10 @@ pub struct Problem {
     pub n_folded_input: usize,
     /// Parameters estimated from the input (used where the options leave them open).
     pub estimate: Estimate,
+    /// Under impulsive noise on a detailed smooth shape, the vertices taken for moved ones
+    /// ([`crate::params::impulse_candidates`]); the output keeps the others at their input
+    /// positions. `None` elsewhere, and on the refined problems of later passes.
+    pub impulse_candidates: Option<Vec<bool>>,
 }
 
 impl Problem {
@@ -235,13 +241,14 @@ impl Problem {
                 &normals_in,
             )
         });
-        let (height_noise, height_tail) = crate::params::height_noise_and_tail(
+        let offsets = crate::params::umbrella_offsets(
             &topology,
             &positions,
             &mesh.faces,
             &geometry.areas,
             &smooth,
         );
+        let (height_noise, height_tail) = crate::params::height_noise_and_tail_of(&offsets);
         let estimate = estimate(
             crate::params::InputStatistics {
                 n_vertices: topology.n_vertices,
@@ -266,6 +273,12 @@ impl Problem {
             &mut magnitudes,
         );
         drop(magnitudes);
+        // Impulsive noise on a detailed smooth shape: the vertices it moved (see
+        // `run`, which keeps the others where they were).
+        let impulse_candidates =
+            (estimate.impulsive && estimate.flatness < 0.5 && estimate.plainness < 0.5)
+                .then(|| crate::params::impulse_candidates(&offsets, height_noise.0));
+        drop(offsets);
         let mut n_folded_input = 0;
         if orient_folds {
             for (n, s) in normals_in.iter_mut().zip(&smooth) {
@@ -285,6 +298,7 @@ impl Problem {
             normals_in,
             n_folded_input,
             estimate,
+            impulse_candidates,
         })
     }
 
@@ -304,6 +318,7 @@ impl Problem {
             geometry,
             n_folded_input: 0,
             estimate: self.estimate,
+            impulse_candidates: None,
         }
     }
 
@@ -412,6 +427,15 @@ pub struct DenoiseReport {
     /// [`crate::params::normal_displacement`] was over
     /// [`crate::params::PLAIN_DISPLACEMENT_MAX`] × the noise's (α and r above are those).
     pub detail_restart: bool,
+    /// Under impulsive noise on a detailed smooth shape, the vertices kept at their input
+    /// positions (those not taken for moved ones: [`Problem::impulse_candidates`]).
+    pub impulse_kept: Option<usize>,
+    /// Whether the first pass was run again at r × [`crate::params::IMPULSE_R_FACTOR`]
+    /// (impulsive noise on a surface whose first output has detail; α and r above are those).
+    pub impulse_restart: bool,
+    /// Where those vertices were read: [`crate::params::surface_detail`] of the output before
+    /// they were put back (they are kept where it reads detailed, plainness under 0.5).
+    pub impulse_detail: Option<f64>,
     /// Where the detailed restart was tried: the displacement of the output it started from,
     /// of the restarted one, and the target, as in [`DenoiseReport::displacements`].
     pub detail_displacements: Option<[f64; 3]>,
@@ -655,16 +679,24 @@ pub fn run(
                 );
                 report.surface_detail = Some(detail);
                 let p = crate::params::detail_plainness(detail);
-                (p > e.plainness + 0.01 && !e.impulsive).then(|| {
-                    let shape = crate::params::ShapeClass {
-                        plainness: p,
-                        ..e.shape()
-                    };
-                    (
-                        crate::params::default_parameters(e.x, shape),
-                        RestartKind::Plain,
-                    )
-                })
+                if e.impulsive {
+                    // Impulsive noise on a surface with detail: its unmoved vertices will be
+                    // kept (see the end of `run`), and the rest want a larger r.
+                    let impulse = (alpha, r * crate::params::IMPULSE_R_FACTOR);
+                    (problem.impulse_candidates.is_some() && opts.trust_faces && p < 0.5)
+                        .then_some((impulse, RestartKind::Impulse))
+                } else {
+                    (p > e.plainness + 0.01).then(|| {
+                        let shape = crate::params::ShapeClass {
+                            plainness: p,
+                            ..e.shape()
+                        };
+                        (
+                            crate::params::default_parameters(e.x, shape),
+                            RestartKind::Plain,
+                        )
+                    })
+                }
             } else {
                 None
             };
@@ -693,6 +725,8 @@ pub fn run(
                     (alpha, r) = restart_params;
                     if kind == RestartKind::Plain {
                         report.plain_restart = true;
+                    } else if kind == RestartKind::Impulse {
+                        report.impulse_restart = true;
                     } else {
                         report.curved_restart = true;
                     }
@@ -761,6 +795,31 @@ pub fn run(
         )?;
     }
     report.n_folded_input = problem.n_folded_input;
+    // Two-phase impulse removal: on a surface with detail, the vertices the noise did not
+    // move keep their input positions (not with Sun et al.'s update as published). Whether
+    // the surface has detail is read on the output, the noise gone ([`surface_detail`]): a
+    // smooth surface without it (a torus) is better smoothed everywhere.
+    if let (true, Some(moved)) = (opts.trust_faces, &problem.impulse_candidates) {
+        let geometry = Geometry::new(&problem.topology, &positions, &problem.faces);
+        let detail = crate::params::surface_detail(
+            &problem.topology,
+            &geometry,
+            &positions,
+            &problem.faces,
+            &geometry.normals,
+        );
+        report.impulse_detail = Some(detail);
+        if crate::params::detail_plainness(detail) < 0.5 {
+            let mut kept = 0;
+            for ((p, p0), &m) in positions.iter_mut().zip(&problem.positions).zip(moved) {
+                if !m {
+                    *p = *p0;
+                    kept += 1;
+                }
+            }
+            report.impulse_kept = Some(kept);
+        }
+    }
     if positions.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
         return Err(Error::solver(
             "the vertex update produced non-finite positions",
@@ -803,6 +862,10 @@ enum RestartKind {
     /// A smooth shape read as plain whose first output moved the surface further than the
     /// noise did: the parameters of the same shape with plainness 0.
     Detailed,
+    /// Impulsive noise on a smooth shape whose first output has detail: r ×
+    /// [`crate::params::IMPULSE_R_FACTOR`], kept without a check (the unmoved vertices keep
+    /// their input positions in the end).
+    Impulse,
     /// A mostly curved CAD shape's ([`crate::params::curved_parameters`]).
     Curved,
     /// A shape read as smooth whose first output has planes: the curved parameters from the
@@ -857,6 +920,7 @@ fn restart(
         RestartKind::Detailed => {
             keep |= d[1] <= crate::params::PLAIN_DISPLACEMENT_MAX * d[2];
         }
+        RestartKind::Impulse => keep = true,
         RestartKind::Plain | RestartKind::Curved => {}
     }
     if candidate.kind == RestartKind::Curved {

@@ -229,6 +229,27 @@ pub const IMPULSIVE_TAIL_RATIO: f64 = 2.4;
 /// and a 61-vertex lens under σ = 0.1 read as impulsive came out at 14.7° against 5.4°).
 pub const IMPULSIVE_TAIL_MIN_VERTICES: usize = 1000;
 
+/// Under impulsive noise on a detailed smooth shape, a vertex whose umbrella offset is over
+/// this many times the median is taken for a moved one; the others keep their input
+/// positions in the output ([`impulse_candidates`]). Measured on bunny (5% and 10% of the
+/// vertices moved, σ = 0.5) and bumpy spheres (5%): factors 3 / 4 / 5 / 6 / 8 gave bunny at
+/// 10% 3.33 / 2.95 / 2.83 / 2.93 / 3.49° (5.15° with every vertex moved), at 5% 2.53 / 2.10 /
+/// 1.86 / 1.73 / 1.83° (4.37°), a 27.6k-face bumpy sphere 2.12 / 1.74 / 1.56 / 1.60 / 1.86°
+/// (3.97°).
+pub const IMPULSE_CANDIDATE_FACTOR: f64 = 5.0;
+
+/// The vertices impulsive noise moved, as far as the input tells: an umbrella offset over
+/// [`IMPULSE_CANDIDATE_FACTOR`] times their median (or none read). The two-phase scheme of
+/// impulse-noise removal in images (Chan, Ho and Nikolova 2005: detect, then restore only
+/// what was detected): on a detailed surface the filtered normals and the vertex update move
+/// every vertex a little and round the detail, while most vertices were never moved.
+pub fn impulse_candidates(offsets: &[Option<f64>], median: f64) -> Vec<bool> {
+    offsets
+        .iter()
+        .map(|o| o.is_none_or(|d| d > IMPULSE_CANDIDATE_FACTOR * median))
+        .collect()
+}
+
 /// Range of x over which the printed cubics (16), (17) are used; outside it they turn over
 /// (both go negative near x = 5000), so α is extended in proportion to x and r held.
 const X_FIT_MIN: f64 = 350.0;
@@ -404,6 +425,15 @@ pub fn default_parameters(x: f64, shape: ShapeClass) -> (f64, f64) {
 
 /// r on smooth shapes below the fitted range of eq. (17), and for impulsive noise.
 const R_SMOOTH_LOW: f64 = 0.05;
+/// The impulse restart's factor on r: where the unmoved vertices will be kept at their input
+/// positions ([`impulse_candidates`]), the first pass is run again at this times its r. The
+/// oracle's r was 0.04–0.11 on bunny with every vertex moved; with the unmoved ones kept, igea
+/// (10% moved, σ = 0.5) gave 2.442 / 2.224 / 2.171 / 2.154° at r = 0.05 / 0.07 / 0.084 / 0.1
+/// (oracle 2.137° at α 909, r 0.084) and bunny 2.846 / 2.834 / 2.857 / 2.902°. (Raising r
+/// from the start instead cut a coarse torus, 1.3k faces with 5% of its vertices moved, into
+/// facets: 2.61° → 4.69° against an input at 4.21°; the restart runs only where the first
+/// output reads detailed.)
+pub const IMPULSE_R_FACTOR: f64 = 1.6;
 
 /// The noisy normals' statistics [`estimate`] reads.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -525,17 +555,19 @@ pub fn height_noise(
 
 /// [`height_noise`] and, from the same offsets, their [`HEIGHT_TAIL_QUANTILE`] over their
 /// median (the impulsive test's [`IMPULSIVE_TAIL_RATIO`]; 0 where the median is 0).
-pub fn height_noise_and_tail(
+/// Each vertex's umbrella offset `|(c̄_v − p_v) · n_v| / h̄_v` as [`height_noise`] reads it,
+/// `None` where the vertex has no star to read ([`VertexStar::new`]).
+pub fn umbrella_offsets(
     topo: &crate::topology::Topology,
     positions: &[V3],
     faces: &[[u32; 3]],
     areas: &[f64],
     smoothed: &[V3],
-) -> ((f64, f64), f64) {
+) -> Vec<Option<f64>> {
     use rayon::prelude::*;
-    let mut ratios: Vec<f64> = (0..topo.n_vertices)
+    (0..topo.n_vertices)
         .into_par_iter()
-        .filter_map(|v| {
+        .map(|v| {
             let star = VertexStar::new(topo, positions, faces, areas, smoothed, v)?;
             let p = positions[v];
             let mut c = [0.0; 3];
@@ -557,7 +589,22 @@ pub fn height_noise_and_tail(
             ];
             Some((crate::operators::dot(d, star.normal) / star.normal_length).abs() / star.edge())
         })
-        .collect();
+        .collect()
+}
+
+pub fn height_noise_and_tail(
+    topo: &crate::topology::Topology,
+    positions: &[V3],
+    faces: &[[u32; 3]],
+    areas: &[f64],
+    smoothed: &[V3],
+) -> ((f64, f64), f64) {
+    height_noise_and_tail_of(&umbrella_offsets(topo, positions, faces, areas, smoothed))
+}
+
+/// [`height_noise_and_tail`] of offsets already read ([`umbrella_offsets`]).
+pub fn height_noise_and_tail_of(offsets: &[Option<f64>]) -> ((f64, f64), f64) {
+    let mut ratios: Vec<f64> = offsets.iter().flatten().copied().collect();
     // The root mean square first, summed in the offsets' own order.
     let (median, rms) = median_and_rms(&mut ratios);
     let tail = if ratios.is_empty() {

@@ -1012,6 +1012,84 @@ fn impulsive_noise_on_many_vertices_is_read_by_the_heights_tail() {
 }
 
 #[test]
+fn under_impulsive_noise_a_detailed_surface_keeps_its_unmoved_vertices() {
+    let impulsive = |mesh: &Mesh, seed| {
+        add_noise(
+            mesh,
+            &NoiseOptions {
+                sigma: 0.5,
+                mode: NoiseMode::Impulsive,
+                fraction: 0.05,
+                seed,
+            },
+        )
+        .expect("noise")
+    };
+    // A bumpy sphere of 12k faces, 5% of its vertices moved: filtering every vertex rounds
+    // the bumps off, and the output was hardly better than the input.
+    let clean = generate::bumpy_sphere(32, 0.015, 12.0);
+    let input = impulsive(&clean, 31);
+    let problem = Problem::new(&input, "bumpy").expect("problem");
+    let moved = problem
+        .impulse_candidates
+        .clone()
+        .expect("impulsive noise on an organic shape");
+    let default = run_default(&problem);
+    let r = &default.report;
+    let kept = r.impulse_kept.expect("the output has detail");
+    assert!(r.impulse_restart, "{r:?}");
+    assert!(
+        kept > 8 * input.n_vertices() / 10,
+        "{kept} of {}",
+        input.n_vertices()
+    );
+    let out = default.into_mesh(&input);
+    for (v, m) in moved.iter().enumerate() {
+        if !m {
+            assert_eq!(out.positions[v], input.positions[v], "vertex {v}");
+        }
+    }
+    let a = tvdenoise::metrics::face_normal_angles(&out, &clean).expect("angles");
+    let after = a.iter().sum::<f64>() / a.len() as f64;
+    let before = msae_deg_of(&input, &clean);
+    // Sun et al.'s update as published moves every vertex.
+    let plain = tvdenoise::denoise::run(
+        &problem,
+        &tvdenoise::denoise::DenoiseOptions {
+            trust_faces: false,
+            ..Default::default()
+        },
+        None,
+        &mut |_| {},
+    )
+    .expect("run");
+    assert!(plain.report.impulse_kept.is_none());
+    let every = msae_deg(plain, &input, &clean);
+    eprintln!(
+        "bumpy sphere, 5% moved: input {before:.3}°, kept {after:.3}°, all moved {every:.3}°"
+    );
+    assert!(
+        after < 0.5 * before && after < every,
+        "{before:.3}° -> {after:.3}° ({every:.3}°)"
+    );
+
+    // A torus has no detail: smoothing every vertex is right, and none is kept.
+    let input = impulsive(&generate::torus(40, 16, 0.4), 23);
+    let problem = Problem::new(&input, "torus").expect("problem");
+    assert!(
+        problem.impulse_candidates.is_some(),
+        "{:?}",
+        problem.estimate
+    );
+    let r = run_default(&problem).report;
+    let d = r.impulse_detail.expect("read");
+    assert!(
+        d < params::DETAIL_PLAIN && r.impulse_kept.is_none(),
+        "{r:?}"
+    );
+}
+
+#[test]
 fn smooth_normals_is_the_area_weighted_mean_over_each_faces_neighbours() {
     // The reference: each round, every face's normal becomes the renormalised sum of its own
     // times its area and each neighbour's (across a jump edge, its sign σ_e applied) times the

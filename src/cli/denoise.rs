@@ -54,7 +54,9 @@ pub struct MethodArgs {
     pub no_fold_repair: bool,
     /// Sun et al.'s vertex update as published: every face weight 1. By default the faces
     /// along the creases of a piecewise-flat shape (and all faces under impulsive noise) weigh
-    /// by how well they fit their filtered normal. See README "The method, as implemented".
+    /// by how well they fit their filtered normal, and under impulsive noise on a detailed
+    /// surface the vertices the noise did not move keep their input positions. See README
+    /// "The method, as implemented".
     #[arg(long = "plain-vertex-update")]
     pub plain_vertex_update: bool,
     /// Passes of the whole method: pass k >= 2 denoises the previous output with alpha
