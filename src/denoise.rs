@@ -711,6 +711,10 @@ pub fn run(
                 };
                 let mut outcome =
                     restart(problem, &first, &opts_out, device, progress, &mut report)?;
+                if kind == RestartKind::Impulse {
+                    // Kept without the discrepancy check: its displacements say nothing.
+                    report.displacements = None;
+                }
                 if matches!(outcome, Restarted::Rejected { faceted: true }) {
                     // Past the facet cliff: once more, well below it.
                     restart_params.1 *= crate::params::CURVED_RETRY_R_FACTOR;

@@ -314,6 +314,18 @@ fn print_summary(s: &Summary) {
             tvdenoise::params::DETAIL_PLAIN
         );
     }
+    if let Some(kept) = r.impulse_kept {
+        println!(
+            "impulsive noise on a surface with detail ({:.3e} on the output): {kept} of {} vertices, taken for unmoved, keep their input positions{}",
+            r.impulse_detail.unwrap_or(0.0),
+            r.n_vertices,
+            if r.impulse_restart {
+                ", and the first pass was run again at the larger r above"
+            } else {
+                ""
+            }
+        );
+    }
     if let Some([plain, detailed, target]) = r.detail_displacements {
         println!(
             "detail lost: read plain, but the output moved the surface by {plain:.3} against the noise's {target:.3} (edge lengths; over {}x), so the first pass was run again with a detailed surface's alpha and r: it moved it by {detailed:.3}, and the {} output is kept",
@@ -340,6 +352,7 @@ fn print_summary(s: &Summary) {
                 (p.curved_restart, ", curved restart"),
                 (p.plain_restart, ", plain restart"),
                 (p.detail_restart, ", detailed restart"),
+                (p.impulse_restart, ", impulse restart"),
             ]
             .iter()
             .filter(|(on, _)| *on)
