@@ -433,8 +433,9 @@ pub struct DenoiseReport {
     /// Whether the first pass was run again at r × [`crate::params::IMPULSE_R_FACTOR`]
     /// (impulsive noise on a surface whose first output has detail; α and r above are those).
     pub impulse_restart: bool,
-    /// Where those vertices were read: [`crate::params::surface_detail`] of the output before
-    /// they were put back (they are kept where it reads detailed, plainness under 0.5).
+    /// Where those vertices were read: [`crate::params::surface_detail`] of the first pass's
+    /// output ([`DenoiseReport::surface_detail`]) or, where that was not read, of the output
+    /// before they were put back (they are kept where it reads detailed, plainness under 0.5).
     pub impulse_detail: Option<f64>,
     /// Where the detailed restart was tried: the displacement of the output it started from,
     /// of the restarted one, and the target, as in [`DenoiseReport::displacements`].
@@ -801,17 +802,20 @@ pub fn run(
     report.n_folded_input = problem.n_folded_input;
     // Two-phase impulse removal: on a surface with detail, the vertices the noise did not
     // move keep their input positions (not with Sun et al.'s update as published). Whether
-    // the surface has detail is read on the output, the noise gone ([`surface_detail`]): a
-    // smooth surface without it (a torus) is better smoothed everywhere.
+    // the surface has detail is read once the noise is gone ([`surface_detail`]): on the
+    // first pass's output where that was read (so this and the impulse restart agree), else
+    // on the output. A smooth surface without it (a torus) is better smoothed everywhere.
     if let (true, Some(moved)) = (opts.trust_faces, &problem.impulse_candidates) {
-        let geometry = Geometry::new(&problem.topology, &positions, &problem.faces);
-        let detail = crate::params::surface_detail(
-            &problem.topology,
-            &geometry,
-            &positions,
-            &problem.faces,
-            &geometry.normals,
-        );
+        let detail = report.surface_detail.unwrap_or_else(|| {
+            let geometry = Geometry::new(&problem.topology, &positions, &problem.faces);
+            crate::params::surface_detail(
+                &problem.topology,
+                &geometry,
+                &positions,
+                &problem.faces,
+                &geometry.normals,
+            )
+        });
         report.impulse_detail = Some(detail);
         if crate::params::detail_plainness(detail) < 0.5 {
             let mut kept = 0;
