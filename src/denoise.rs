@@ -248,7 +248,7 @@ impl Problem {
             &geometry.areas,
             &smooth,
         );
-        let (height_noise, height_tail) = crate::params::height_noise_and_tail_of(&offsets);
+        let (height_noise, height_tail) = crate::params::height_noise_and_tail(&offsets);
         let estimate = estimate(
             crate::params::InputStatistics {
                 n_vertices: topology.n_vertices,

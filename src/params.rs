@@ -550,13 +550,12 @@ pub fn height_noise(
     areas: &[f64],
     smoothed: &[V3],
 ) -> (f64, f64) {
-    height_noise_and_tail(topo, positions, faces, areas, smoothed).0
+    height_noise_and_tail(&umbrella_offsets(topo, positions, faces, areas, smoothed)).0
 }
 
-/// [`height_noise`] and, from the same offsets, their [`HEIGHT_TAIL_QUANTILE`] over their
-/// median (the impulsive test's [`IMPULSIVE_TAIL_RATIO`]; 0 where the median is 0).
 /// Each vertex's umbrella offset `|(c̄_v − p_v) · n_v| / h̄_v` as [`height_noise`] reads it,
-/// `None` where the vertex has no star to read ([`VertexStar::new`]).
+/// `None` where the vertex has no star to read (no faces, a zero normal sum or zero-length
+/// edges).
 pub fn umbrella_offsets(
     topo: &crate::topology::Topology,
     positions: &[V3],
@@ -592,18 +591,10 @@ pub fn umbrella_offsets(
         .collect()
 }
 
-pub fn height_noise_and_tail(
-    topo: &crate::topology::Topology,
-    positions: &[V3],
-    faces: &[[u32; 3]],
-    areas: &[f64],
-    smoothed: &[V3],
-) -> ((f64, f64), f64) {
-    height_noise_and_tail_of(&umbrella_offsets(topo, positions, faces, areas, smoothed))
-}
-
-/// [`height_noise_and_tail`] of offsets already read ([`umbrella_offsets`]).
-pub fn height_noise_and_tail_of(offsets: &[Option<f64>]) -> ((f64, f64), f64) {
+/// [`height_noise`] of offsets already read ([`umbrella_offsets`]) and, from the same
+/// offsets, their [`HEIGHT_TAIL_QUANTILE`] over their median (the impulsive test's
+/// [`IMPULSIVE_TAIL_RATIO`]; 0 where the median is 0).
+pub fn height_noise_and_tail(offsets: &[Option<f64>]) -> ((f64, f64), f64) {
     let mut ratios: Vec<f64> = offsets.iter().flatten().copied().collect();
     // The root mean square first, summed in the offsets' own order.
     let (median, rms) = median_and_rms(&mut ratios);
@@ -755,7 +746,7 @@ const FIT_MIN_POINTS: usize = 9;
 /// the fitted `a` under independent height noise of σ (the `(0, 0)` entry of `(XᵀX)⁻¹`), so
 /// that under such noise it reads what the umbrella offset reads on a flat surface. Returns
 /// the median and root mean square, or `None` where fewer than half of the vertices have a
-/// two-ring of [`FIT_MIN_POINTS`] vertices. On meshes of more than [`FIT_SAMPLES`] vertices
+/// two-ring of `FIT_MIN_POINTS` vertices. On meshes of more than [`FIT_SAMPLES`] vertices
 /// it reads a hashed sample of about that many (a median of 50k readings is good to
 /// about 1%; the fit of all 499k vertices of a 1M-face part took 0.5 s).
 pub fn fitted_height_noise(
