@@ -182,6 +182,11 @@ pub struct Problem {
     /// ([`crate::params::impulse_candidates`]); the output keeps the others at their input
     /// positions. `None` elsewhere, and on the refined problems of later passes.
     pub impulse_candidates: Option<Vec<bool>>,
+    /// On a smooth shape read as [`crate::params::Estimate::spiky`], the vertices taken for
+    /// moved ones ([`crate::params::spike_candidates`]); where [`Problem::impulse_candidates`]
+    /// kept nothing, the output keeps the others at their input positions unless the output
+    /// itself says they were moved too ([`crate::params::MISSED_SPIKE_SHARE`]).
+    pub spike_candidates: Option<Vec<bool>>,
 }
 
 impl Problem {
@@ -249,6 +254,7 @@ impl Problem {
             &smooth,
         );
         let (height_noise, height_tail) = crate::params::height_noise_and_tail(&offsets);
+        let spike_share = crate::params::spike_share(&topology, &mesh.faces, &offsets, None);
         let estimate = estimate(
             crate::params::InputStatistics {
                 n_vertices: topology.n_vertices,
@@ -262,6 +268,7 @@ impl Problem {
                 curvature_jump: geometric.map(|g| g.1),
                 height_noise,
                 height_tail,
+                spike_share,
                 fitted_height_noise: crate::params::fitted_height_noise(
                     &topology,
                     &positions,
@@ -278,6 +285,11 @@ impl Problem {
         let impulse_candidates =
             (estimate.impulsive && estimate.flatness < 0.5 && estimate.plainness < 0.5)
                 .then(|| crate::params::impulse_candidates(&offsets, height_noise.0));
+        // Single vertices standing off a smooth shape: the vertices moved, read past the
+        // shape's bumps (see `run`, which may keep the others where they were).
+        let spike_candidates = estimate
+            .spiky
+            .then(|| crate::params::spike_candidates(&topology, &mesh.faces, &offsets));
         drop(offsets);
         let mut n_folded_input = 0;
         if orient_folds {
@@ -299,6 +311,7 @@ impl Problem {
             n_folded_input,
             estimate,
             impulse_candidates,
+            spike_candidates,
         })
     }
 
@@ -319,6 +332,7 @@ impl Problem {
             n_folded_input: 0,
             estimate: self.estimate,
             impulse_candidates: None,
+            spike_candidates: None,
         }
     }
 
@@ -437,6 +451,12 @@ pub struct DenoiseReport {
     /// output ([`DenoiseReport::surface_detail`]) or, where that was not read, of the output
     /// before they were put back (they are kept where it reads detailed, plainness under 0.5).
     pub impulse_detail: Option<f64>,
+    /// On a smooth shape read as spiky ([`crate::params::Estimate::spiky`]) where nothing was
+    /// kept as above: the share of the vertices taken for unmoved at which the output's
+    /// displacement stands alone ([`crate::params::spike_share`]); under
+    /// [`crate::params::MISSED_SPIKE_SHARE`] those vertices keep their input positions
+    /// ([`DenoiseReport::impulse_kept`]).
+    pub missed_spikes: Option<f64>,
     /// Where the detailed restart was tried: the displacement of the output it started from,
     /// of the restarted one, and the target, as in [`DenoiseReport::displacements`].
     pub detail_displacements: Option<[f64; 3]>,
@@ -801,10 +821,10 @@ pub fn run(
     }
     report.n_folded_input = problem.n_folded_input;
     // Two-phase impulse removal: on a surface with detail, the vertices the noise did not
-    // move keep their input positions (not with Sun et al.'s update as published). Whether
-    // the surface has detail is read once the noise is gone ([`surface_detail`]): on the
-    // first pass's output where that was read (so this and the impulse restart agree), else
-    // on the output. A smooth surface without it (a torus) is better smoothed everywhere.
+    // move keep their input positions (not with Sun et al.'s update as published), and the
+    // moved ones are fitted to them ([`refit_moved`]). Whether the surface has detail is read
+    // once the noise is gone ([`surface_detail`]): on the first pass's output where that was
+    // read (so this and the impulse restart agree), else on the output.
     if let (true, Some(moved)) = (opts.trust_faces, &problem.impulse_candidates) {
         let detail = report.surface_detail.unwrap_or_else(|| {
             let geometry = Geometry::new(&problem.topology, &positions, &problem.faces);
@@ -818,14 +838,35 @@ pub fn run(
         });
         report.impulse_detail = Some(detail);
         if crate::params::detail_plainness(detail) < 0.5 {
-            let mut kept = 0;
-            for ((p, p0), &m) in positions.iter_mut().zip(&problem.positions).zip(moved) {
-                if !m {
-                    *p = *p0;
-                    kept += 1;
-                }
-            }
-            report.impulse_kept = Some(kept);
+            let unmoved: Vec<bool> = moved.iter().map(|&m| !m).collect();
+            report.impulse_kept = Some(keep_unmoved(problem, &normals, &mut positions, &unmoved));
+        }
+    }
+    // The same on a spiky smooth shape (its candidates read past its bumps), where nothing
+    // was kept above: unless the output put back single vertices the candidates had left
+    // (then many more were moved than they took, and keeping the rest would keep the noise).
+    if let (true, None, Some(moved)) = (
+        opts.trust_faces,
+        report.impulse_kept,
+        &problem.spike_candidates,
+    ) {
+        let unmoved: Vec<bool> = moved.iter().map(|&m| !m).collect();
+        let displacement = crate::params::signed_normal_displacements(
+            &problem.topology,
+            &problem.faces,
+            &problem.positions,
+            &positions,
+            problem.estimate.mean_edge_length.max(1e-12),
+        );
+        let missed = crate::params::spike_share(
+            &problem.topology,
+            &problem.faces,
+            &displacement,
+            Some(&unmoved),
+        );
+        report.missed_spikes = Some(missed);
+        if missed < crate::params::MISSED_SPIKE_SHARE {
+            report.impulse_kept = Some(keep_unmoved(problem, &normals, &mut positions, &unmoved));
         }
     }
     if positions.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
@@ -986,6 +1027,40 @@ fn displacement_and_target(problem: &Problem, output: &[V3]) -> (f64, f64) {
         e.mean_edge_length,
     );
     (d, crate::params::DISCREPANCY_FACTOR * e.height_noise.0)
+}
+
+/// Puts the vertices `unmoved` marks back at their input positions (normalised frame) and
+/// fits the others to them: [`crate::params::REFIT_ITERATIONS`] steps of Sun et al.'s update
+/// with the last pass's filtered `normals`, the unmoved vertices held. Without the fit the
+/// moved vertices sit where the smoothed output had them, off their exact neighbours by the
+/// output's own shrinkage. Returns how many were kept.
+fn keep_unmoved(
+    problem: &Problem,
+    normals: &[V3],
+    positions: &mut [V3],
+    unmoved: &[bool],
+) -> usize {
+    for ((p, p0), &u) in positions.iter_mut().zip(&problem.positions).zip(unmoved) {
+        if u {
+            *p = *p0;
+        }
+    }
+    let mut scratch = positions.to_vec();
+    for _ in 0..crate::params::REFIT_ITERATIONS {
+        crate::vertex_update::step(
+            &problem.topology,
+            &problem.faces,
+            normals,
+            positions,
+            &mut scratch,
+        );
+        for ((p, q), &u) in positions.iter_mut().zip(&scratch).zip(unmoved) {
+            if !u {
+                *p = *q;
+            }
+        }
+    }
+    unmoved.iter().filter(|&&u| u).count()
 }
 
 /// The vertex update's face floors for one pass ([`crate::vertex_update::trust_floors`], read

@@ -123,6 +123,11 @@ pub struct Estimate {
     /// [`height_noise_and_tail`]'s tail ratio of the input (80th percentile of the umbrella
     /// offsets over their median).
     pub height_tail: f64,
+    /// [`spike_share`] of the input: the share of vertices that stand alone off the surface.
+    pub spike_share: f64,
+    /// A smooth shape of [`IMPULSIVE_TAIL_MIN_VERTICES`] or more whose [`spike_share`] is over
+    /// [`IMPULSIVE_SPIKE_SHARE`]: single vertices stand off it, as impulsive noise leaves them.
+    pub spiky: bool,
     /// True when `mean_jump / median_jump` says the noise is impulsive (few large jumps).
     pub impulsive: bool,
     /// Mean length of the jump edges (normalised frame).
@@ -229,6 +234,36 @@ pub const IMPULSIVE_TAIL_RATIO: f64 = 2.4;
 /// and a 61-vertex lens under σ = 0.1 read as impulsive came out at 14.7° against 5.4°).
 pub const IMPULSIVE_TAIL_MIN_VERTICES: usize = 1000;
 
+/// Impulsive noise on a smooth shape: above this [`spike_share`] the noise is read as
+/// impulsive (smooth shapes of 1,000 vertices or more: on fewer, a handful of spikes decides
+/// it). Measured on generated shapes (spheres, tori, bumpy spheres of 1.5k–9.6k vertices, CAD
+/// shapes and their jittered triangulations) and `../shared/data`: Gaussian noise (σ = 0.05 to
+/// 0.3, along the normals and isotropic) 0.0000–0.0052 (smooth shapes ≤ 0.0028), impulsive
+/// noise on 5–30% of the vertices 0.0117–0.0390.
+pub const IMPULSIVE_SPIKE_SHARE: f64 = 0.008;
+
+/// The check behind keeping a spiky input's unmoved vertices ([`spike_candidates`]): the
+/// output's signed displacement from the input ([`signed_normal_displacements`]) has spikes
+/// ([`spike_share`]) where the output put single vertices back. Among the vertices taken for
+/// unmoved, a share of spikes over this means the output found moved vertices the candidates
+/// missed, so many that keeping the rest where they were would keep the noise (20–30% of the
+/// vertices moved): the output is left as it is. Under it, the output smoothed what the
+/// candidates left (the bumps of a surface read as plain) and the vertices are kept. Measured
+/// on the first outputs of 58 generated smooth shapes of 3k–19k faces under impulsive noise
+/// (5–30% moved, σ = 0.3–1.0): where keeping was the better, the share was 0.0000–0.0098 (all
+/// but 4 under 0.0070); where it was the worse, 0.0043–0.0240 (all but 3 over 0.0070, those 3
+/// within 18% of the output).
+pub const MISSED_SPIKE_SHARE: f64 = 0.0105;
+
+/// Where the unmoved vertices keep their input positions ([`impulse_candidates`],
+/// [`spike_candidates`]), the moved ones are fitted to them by this many steps of Sun et al.'s
+/// update with the filtered normals, the others held. Measured (0 / 5 / 20 steps): bunny with
+/// 10% of its vertices moved by σ = 0.5 (shared) 2.870 / 2.257 / 2.257°, igea 2.181 / 1.562 /
+/// 1.537°, generated spheres of 9k and 35k faces 0.680 / 0.434 / 0.421° and 0.528 / 0.325 /
+/// 0.317° (0.488° with every vertex smoothed), a 12k-face bumpy sphere with 10% moved by a
+/// whole edge 4.43 / 2.50 / 2.46°.
+pub const REFIT_ITERATIONS: usize = 20;
+
 /// Under impulsive noise on a detailed smooth shape, a vertex whose umbrella offset is over
 /// this many times the median is taken for a moved one; the others keep their input
 /// positions in the output ([`impulse_candidates`]). Measured on bunny (5% and 10% of the
@@ -246,7 +281,7 @@ pub const IMPULSE_CANDIDATE_FACTOR: f64 = 5.0;
 pub fn impulse_candidates(offsets: &[Option<f64>], median: f64) -> Vec<bool> {
     offsets
         .iter()
-        .map(|o| o.is_none_or(|d| d > IMPULSE_CANDIDATE_FACTOR * median))
+        .map(|o| o.is_none_or(|d| d.abs() > IMPULSE_CANDIDATE_FACTOR * median))
         .collect()
 }
 
@@ -454,6 +489,8 @@ pub struct InputStatistics {
     pub height_noise: (f64, f64),
     /// [`height_noise_and_tail`]'s tail ratio of the input.
     pub height_tail: f64,
+    /// [`spike_share`] of the input.
+    pub spike_share: f64,
     /// [`fitted_height_noise`] of the input.
     pub fitted_height_noise: Option<(f64, f64)>,
 }
@@ -491,6 +528,9 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         || flatness >= 0.5
             && stats.n_vertices >= IMPULSIVE_TAIL_MIN_VERTICES
             && stats.height_tail > IMPULSIVE_TAIL_RATIO;
+    let spiky = flatness < 0.5
+        && stats.n_vertices >= IMPULSIVE_TAIL_MIN_VERTICES
+        && stats.spike_share > IMPULSIVE_SPIKE_SHARE;
     let shape = ShapeClass {
         mean_jump,
         impulsive,
@@ -526,6 +566,8 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         umbrella_height_noise: stats.height_noise,
         fitted_height_noise: stats.fitted_height_noise,
         height_tail: stats.height_tail,
+        spike_share: stats.spike_share,
+        spiky,
         impulsive,
         mean_edge_length: shape.mean_edge_length,
         alpha,
@@ -553,9 +595,9 @@ pub fn height_noise(
     height_noise_and_tail(&umbrella_offsets(topo, positions, faces, areas, smoothed)).0
 }
 
-/// Each vertex's umbrella offset `|(c̄_v − p_v) · n_v| / h̄_v` as [`height_noise`] reads it,
-/// `None` where the vertex has no star to read (no faces, a zero normal sum or zero-length
-/// edges).
+/// Each vertex's signed umbrella offset `(c̄_v − p_v) · n_v / h̄_v` ([`height_noise`] reads
+/// its magnitude; [`spike_share`] its sign too), `None` where the vertex has no star to read
+/// (no faces, a zero normal sum or zero-length edges).
 pub fn umbrella_offsets(
     topo: &crate::topology::Topology,
     positions: &[V3],
@@ -586,7 +628,7 @@ pub fn umbrella_offsets(
                 c[1] / count - p[1],
                 c[2] / count - p[2],
             ];
-            Some((crate::operators::dot(d, star.normal) / star.normal_length).abs() / star.edge())
+            Some(crate::operators::dot(d, star.normal) / star.normal_length / star.edge())
         })
         .collect()
 }
@@ -595,7 +637,7 @@ pub fn umbrella_offsets(
 /// offsets, their [`HEIGHT_TAIL_QUANTILE`] over their median (the impulsive test's
 /// [`IMPULSIVE_TAIL_RATIO`]; 0 where the median is 0).
 pub fn height_noise_and_tail(offsets: &[Option<f64>]) -> ((f64, f64), f64) {
-    let mut ratios: Vec<f64> = offsets.iter().flatten().copied().collect();
+    let mut ratios: Vec<f64> = offsets.iter().flatten().map(|o| o.abs()).collect();
     // The root mean square first, summed in the offsets' own order.
     let (median, rms) = median_and_rms(&mut ratios);
     let tail = if ratios.is_empty() {
@@ -607,6 +649,111 @@ pub fn height_noise_and_tail(offsets: &[Option<f64>]) -> ((f64, f64), f64) {
     };
     let ratio = if median > 0.0 { tail / median } else { 0.0 };
     ((median, rms), ratio)
+}
+
+/// A spike is a vertex whose detrended offset is over this many times every neighbour's
+/// ([`spike_share`]).
+pub const SPIKE_ISOLATION: f64 = 3.0;
+
+/// The distinct vertices that share a face with `v`.
+fn ring(topo: &Topology, faces: &[[u32; 3]], v: usize) -> Vec<u32> {
+    let mut r: Vec<u32> = topo
+        .faces_of_vertex(v)
+        .iter()
+        .flat_map(|&f| faces[f as usize])
+        .filter(|&w| w as usize != v)
+        .collect();
+    r.sort_unstable();
+    r.dedup();
+    r
+}
+
+/// A per-vertex field less the median of its ring's values, in magnitude (`None` where the
+/// vertex has no value or no neighbour with one). On the signed umbrella offsets this takes
+/// away the surface's own bend and any detail wider than a ring, and leaves what one vertex
+/// does alone.
+pub fn detrended(topo: &Topology, faces: &[[u32; 3]], values: &[Option<f64>]) -> Vec<Option<f64>> {
+    use rayon::prelude::*;
+    (0..values.len())
+        .into_par_iter()
+        .map(|v| {
+            let o = values[v]?;
+            let mut around: Vec<f64> = ring(topo, faces, v)
+                .iter()
+                .filter_map(|&w| values[w as usize])
+                .collect();
+            if around.is_empty() {
+                return None;
+            }
+            let mid = around.len() / 2;
+            let (_, m, _) = around.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+            Some((o - *m).abs())
+        })
+        .collect()
+}
+
+/// The median of the values read (0 where none are).
+fn median_of(values: &[Option<f64>]) -> f64 {
+    let mut all: Vec<f64> = values.iter().flatten().copied().collect();
+    if all.is_empty() {
+        return 0.0;
+    }
+    let mid = all.len() / 2;
+    *all.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1
+}
+
+/// The share of vertices (over those with a value) at which a field stands alone: its
+/// [`detrended`] value is over [`SPIKE_ISOLATION`] times every neighbour's and times the
+/// median over all vertices. Only the vertices `counted` marks are counted (all where `None`).
+///
+/// On the input's signed umbrella offsets ([`umbrella_offsets`]) this tells impulsive noise:
+/// it moves single vertices and leaves their neighbours, so the moved vertex stands out about
+/// seven times its ring, while under Gaussian noise every vertex moves and the neighbours'
+/// offsets share each other's. So Gaussian noise gives few spikes and impulsive noise many,
+/// whatever the surface's shape (the distribution tests of [`IMPULSIVE_HEIGHT_RATIO`] and
+/// [`IMPULSIVE_TAIL_RATIO`] read the shape's bend and detail with the noise); see
+/// [`IMPULSIVE_SPIKE_SHARE`]. On an output's displacement from the input it tells the single
+/// vertices the output put back (see [`MISSED_SPIKE_SHARE`]).
+pub fn spike_share(
+    topo: &Topology,
+    faces: &[[u32; 3]],
+    values: &[Option<f64>],
+    counted: Option<&[bool]>,
+) -> f64 {
+    use rayon::prelude::*;
+    let residual = detrended(topo, faces, values);
+    let n = residual.iter().flatten().count();
+    if n == 0 {
+        return 0.0;
+    }
+    let median = median_of(&residual);
+    let spikes = (0..values.len())
+        .into_par_iter()
+        .filter(|&v| {
+            counted.is_none_or(|c| c[v])
+                && residual[v].is_some_and(|a| {
+                    a > SPIKE_ISOLATION * median
+                        && ring(topo, faces, v)
+                            .iter()
+                            .all(|&w| residual[w as usize].is_none_or(|b| a > SPIKE_ISOLATION * b))
+                })
+        })
+        .count();
+    spikes as f64 / n as f64
+}
+
+/// The vertices impulsive noise moved on a smooth shape read as [`Estimate::spiky`]: a
+/// [`detrended`] umbrella offset over [`IMPULSE_CANDIDATE_FACTOR`] times the median (or none
+/// read). Detrended, the offsets of a bumpy surface's unmoved vertices no longer carry the
+/// bumps, so fewer of them are taken for moved ones than by [`impulse_candidates`] (on
+/// generated bumpy spheres with 20% of the vertices moved: 4.7–5.2° kept against 6.5–6.8°).
+pub fn spike_candidates(topo: &Topology, faces: &[[u32; 3]], offsets: &[Option<f64>]) -> Vec<bool> {
+    let residual = detrended(topo, faces, offsets);
+    let median = median_of(&residual);
+    residual
+        .iter()
+        .map(|r| r.is_none_or(|d| d > IMPULSE_CANDIDATE_FACTOR * median))
+        .collect()
 }
 
 /// What [`height_noise`] and [`fitted_height_noise`] read around one vertex: the area-weighted
@@ -1050,6 +1197,30 @@ pub fn normal_displacement(
     output: &[V3],
     mean_edge_length: f64,
 ) -> f64 {
+    if mean_edge_length.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return 0.0;
+    }
+    let mut d: Vec<f64> = signed_normal_displacements(topo, faces, input, output, 1.0)
+        .into_iter()
+        .flatten()
+        .map(f64::abs)
+        .collect();
+    if d.is_empty() {
+        return 0.0;
+    }
+    let mid = d.len() / 2;
+    *d.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1 / mean_edge_length
+}
+
+/// Each vertex's `(q_v − p_v) · n_v / h̄` (see [`normal_displacement`]), `None` where the
+/// output's faces around it have no normal.
+pub fn signed_normal_displacements(
+    topo: &crate::topology::Topology,
+    faces: &[[u32; 3]],
+    input: &[V3],
+    output: &[V3],
+    mean_edge_length: f64,
+) -> Vec<Option<f64>> {
     use rayon::prelude::*;
     let normals: Vec<V3> = faces
         .par_iter()
@@ -1058,9 +1229,9 @@ pub fn normal_displacement(
             crate::operators::cross(crate::operators::sub(b, a), crate::operators::sub(c, a))
         })
         .collect();
-    let mut d: Vec<f64> = (0..topo.n_vertices)
+    (0..topo.n_vertices)
         .into_par_iter()
-        .filter_map(|v| {
+        .map(|v| {
             let mut n = [0.0; 3];
             for &f in topo.faces_of_vertex(v) {
                 for k in 0..3 {
@@ -1070,15 +1241,10 @@ pub fn normal_displacement(
             let l = crate::operators::norm(n);
             (l > 0.0).then(|| {
                 let m = crate::operators::sub(output[v], input[v]);
-                crate::operators::dot(m, n).abs() / l
+                crate::operators::dot(m, n) / l / mean_edge_length
             })
         })
-        .collect();
-    if d.is_empty() || mean_edge_length.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-        return 0.0;
-    }
-    let mid = d.len() / 2;
-    *d.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1 / mean_edge_length
+        .collect()
 }
 
 /// The [`normal_displacement`] a denoised output should have, per unit of the input's median

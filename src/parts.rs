@@ -63,6 +63,8 @@ pub struct PartSummary {
     pub plain_restart: bool,
     pub detail_restart: bool,
     pub impulse_restart: bool,
+    /// [`crate::denoise::DenoiseReport::impulse_kept`] of the part.
+    pub impulse_kept: Option<usize>,
     pub output_passes: usize,
     pub iterations: usize,
     pub converged: bool,
@@ -279,6 +281,7 @@ fn merge_reports(
             plain_restart: r.plain_restart,
             detail_restart: r.detail_restart,
             impulse_restart: r.impulse_restart,
+            impulse_kept: r.impulse_kept,
             output_passes: r.output_passes,
             iterations: r.iterations,
             converged: r.converged,

@@ -1318,3 +1318,80 @@ fn a_coarse_noisy_sphere_comes_out_better_than_its_input() {
         );
     }
 }
+
+#[test]
+fn single_vertices_off_a_bumpy_surface_read_as_plain_are_kept_where_they_were() {
+    let noisy = |mesh: &Mesh, sigma, mode, fraction| {
+        add_noise(
+            mesh,
+            &NoiseOptions {
+                sigma,
+                mode,
+                fraction,
+                seed: 23,
+            },
+        )
+        .expect("noise")
+    };
+    // A 6.9k-face bumpy sphere, 5% of its vertices moved: it reads plain, not impulsive, and
+    // the plain smoothing took its bumps (6.41° against an input at 3.51° before the spikes
+    // were read).
+    let clean = generate::bumpy_sphere(24, 0.03, 12.0);
+    let input = noisy(&clean, 0.5, NoiseMode::Impulsive, 0.05);
+    let problem = Problem::new(&input, "bumpy").expect("problem");
+    let e = problem.estimate;
+    assert!(
+        e.spiky && e.spike_share > params::IMPULSIVE_SPIKE_SHARE && !e.impulsive,
+        "{e:?}"
+    );
+    assert!(problem.impulse_candidates.is_none());
+    let moved = problem.spike_candidates.clone().expect("spiky");
+    let default = run_default(&problem);
+    let r = &default.report;
+    let missed = r.missed_spikes.expect("read");
+    let kept = r.impulse_kept.expect("kept");
+    assert!(missed < params::MISSED_SPIKE_SHARE, "{missed}");
+    assert_eq!(kept, moved.iter().filter(|&&m| !m).count());
+    let out = default.into_mesh(&input);
+    for (v, m) in moved.iter().enumerate() {
+        if !m {
+            assert_eq!(out.positions[v], input.positions[v], "vertex {v}");
+        }
+    }
+    let a = tvdenoise::metrics::face_normal_angles(&out, &clean).expect("angles");
+    let after = a.iter().sum::<f64>() / a.len() as f64;
+    let before = msae_deg_of(&input, &clean);
+    eprintln!("bumpy sphere, 5% moved: input {before:.3}°, kept {after:.3}° (missed {missed:.4})");
+    // 1.80° with the moved vertices fitted to the kept ones, 2.08° where they stayed at the
+    // smoothed output's positions.
+    assert!(after < 0.56 * before, "{before:.3}° -> {after:.3}°");
+
+    // 30% moved: the output puts back many single vertices the candidates missed, so keeping
+    // the others would keep the noise; nothing is kept, and the output is still the better.
+    let input = noisy(&clean, 0.5, NoiseMode::Impulsive, 0.3);
+    let problem = Problem::new(&input, "bumpy").expect("problem");
+    assert!(problem.estimate.spiky, "{:?}", problem.estimate);
+    let default = run_default(&problem);
+    let missed = default.report.missed_spikes.expect("read");
+    assert!(
+        missed > params::MISSED_SPIKE_SHARE && default.report.impulse_kept.is_none(),
+        "{:?}",
+        default.report
+    );
+    let before = msae_deg_of(&input, &clean);
+    let after = msae_deg(default, &input, &clean);
+    eprintln!(
+        "bumpy sphere, 30% moved: input {before:.3}°, output {after:.3}° (missed {missed:.4})"
+    );
+    assert!(after < 0.7 * before, "{before:.3}° -> {after:.3}°");
+
+    // Gaussian noise, even below the bumps' scale, has no spikes.
+    for (sigma, mode) in [(0.05, NoiseMode::Normal), (0.2, NoiseMode::Isotropic)] {
+        let p = Problem::new(&noisy(&clean, sigma, mode, 0.3), "bumpy").expect("problem");
+        assert!(
+            !p.estimate.spiky && p.spike_candidates.is_none(),
+            "{sigma} {mode:?}: {:?}",
+            p.estimate
+        );
+    }
+}

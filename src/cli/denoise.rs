@@ -314,8 +314,8 @@ fn print_summary(s: &Summary) {
             tvdenoise::params::DETAIL_PLAIN
         );
     }
-    if let Some(kept) = r.impulse_kept {
-        println!(
+    match (r.impulse_kept, r.missed_spikes) {
+        (Some(kept), None) => println!(
             "impulsive noise on a surface with detail ({:.3e} on the output): {kept} of {} vertices, taken for unmoved, keep their input positions{}",
             r.impulse_detail.unwrap_or(0.0),
             r.n_vertices,
@@ -324,7 +324,26 @@ fn print_summary(s: &Summary) {
             } else {
                 ""
             }
-        );
+        ),
+        (kept, Some(missed)) => {
+            let spikes = r.estimate.map_or(0.0, |e| e.spike_share);
+            match kept {
+                Some(kept) => println!(
+                    "single vertices stand off the smooth surface ({:.2}% spikes): {kept} of {} vertices, taken for unmoved, keep their input positions (the output put back {:.2}% of them alone, under {}%)",
+                    100.0 * spikes,
+                    r.n_vertices,
+                    100.0 * missed,
+                    100.0 * tvdenoise::params::MISSED_SPIKE_SHARE
+                ),
+                None => println!(
+                    "single vertices stand off the smooth surface ({:.2}% spikes), but the output put back {:.2}% of those taken for unmoved alone (over {}%): more were moved, and every vertex keeps its output position",
+                    100.0 * spikes,
+                    100.0 * missed,
+                    100.0 * tvdenoise::params::MISSED_SPIKE_SHARE
+                ),
+            }
+        }
+        (None, None) => {}
     }
     if let Some([plain, detailed, target]) = r.detail_displacements {
         println!(
@@ -353,6 +372,7 @@ fn print_summary(s: &Summary) {
                 (p.plain_restart, ", plain restart"),
                 (p.detail_restart, ", detailed restart"),
                 (p.impulse_restart, ", impulse restart"),
+                (p.impulse_kept.is_some(), ", unmoved vertices kept"),
             ]
             .iter()
             .filter(|(on, _)| *on)
