@@ -234,12 +234,14 @@ pub const IMPULSIVE_TAIL_RATIO: f64 = 2.4;
 /// and a 61-vertex lens under σ = 0.1 read as impulsive came out at 14.7° against 5.4°).
 pub const IMPULSIVE_TAIL_MIN_VERTICES: usize = 1000;
 
-/// Impulsive noise on a smooth shape: above this [`spike_share`] the noise is read as
-/// impulsive (smooth shapes of 1,000 vertices or more: on fewer, a handful of spikes decides
-/// it). Measured on generated shapes (spheres, tori, bumpy spheres of 1.5k–9.6k vertices, CAD
-/// shapes and their jittered triangulations) and `../shared/data`: Gaussian noise (σ = 0.05 to
-/// 0.3, along the normals and isotropic) 0.0000–0.0052 (smooth shapes ≤ 0.0028), impulsive
-/// noise on 5–30% of the vertices 0.0117–0.0390.
+/// Impulsive noise on a smooth shape: above this [`spike_share`] the input reads
+/// [`Estimate::spiky`] and its unmoved vertices may be kept ([`spike_candidates`]; α and r
+/// are not changed). Read on smooth shapes of 1,000 vertices or more (on fewer, a handful of
+/// spikes decides it). Measured on generated shapes (spheres, tori, bumpy spheres, CAD shapes and their
+/// jittered triangulations of 1.1k–9.6k vertices) and `../shared/data`: Gaussian noise
+/// (σ = 0.05 to 0.3, along the normals and isotropic; 111 inputs) 0.0002–0.0033; impulsive
+/// noise on 5–30% of the vertices 0.0136–0.048 (70 inputs), but on bumpy spheres whose bumps
+/// are at most three edges wide 0.0026–0.021 (20).
 pub const IMPULSIVE_SPIKE_SHARE: f64 = 0.008;
 
 /// The check behind keeping a spiky input's unmoved vertices ([`spike_candidates`]): the
@@ -249,10 +251,11 @@ pub const IMPULSIVE_SPIKE_SHARE: f64 = 0.008;
 /// missed, so many that keeping the rest where they were would keep the noise (20–30% of the
 /// vertices moved): the output is left as it is. Under it, the output smoothed what the
 /// candidates left (the bumps of a surface read as plain) and the vertices are kept. Measured
-/// on the first outputs of 58 generated smooth shapes of 3k–19k faces under impulsive noise
-/// (5–30% moved, σ = 0.3–1.0): where keeping was the better, the share was 0.0000–0.0098 (all
-/// but 4 under 0.0070); where it was the worse, 0.0043–0.0240 (all but 3 over 0.0070, those 3
-/// within 18% of the output).
+/// on 47 generated smooth inputs of 2.9k–19k faces under impulsive noise (5–30% moved,
+/// σ = 0.3–1.0), kept and fitted against left: where keeping was the worse (12, all with 20%
+/// or 30% moved) the share was 0.0118–0.0283; every input kept at this bound is better for it
+/// (shares up to 0.0099); five with 5–10% moved are left though keeping would be better
+/// (0.0130–0.0226).
 pub const MISSED_SPIKE_SHARE: f64 = 0.0105;
 
 /// Where the unmoved vertices keep their input positions ([`impulse_candidates`],

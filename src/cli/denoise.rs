@@ -316,7 +316,7 @@ fn print_summary(s: &Summary) {
     }
     match (r.impulse_kept, r.missed_spikes) {
         (Some(kept), None) => println!(
-            "impulsive noise on a surface with detail ({:.3e} on the output): {kept} of {} vertices, taken for unmoved, keep their input positions{}",
+            "impulsive noise on a surface with detail ({:.3e} on the output): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them{}",
             r.impulse_detail.unwrap_or(0.0),
             r.n_vertices,
             if r.impulse_restart {
@@ -329,7 +329,7 @@ fn print_summary(s: &Summary) {
             let spikes = r.estimate.map_or(0.0, |e| e.spike_share);
             match kept {
                 Some(kept) => println!(
-                    "single vertices stand off the smooth surface ({:.2}% spikes): {kept} of {} vertices, taken for unmoved, keep their input positions (the output put back {:.2}% of them alone, under {}%)",
+                    "single vertices stand off the smooth surface ({:.2}% spikes): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, under {}%)",
                     100.0 * spikes,
                     r.n_vertices,
                     100.0 * missed,
