@@ -182,7 +182,7 @@ pub struct Problem {
     /// ([`crate::params::impulse_candidates`]); the output keeps the others at their input
     /// positions. `None` elsewhere, and on the refined problems of later passes.
     pub impulse_candidates: Option<Vec<bool>>,
-    /// On a smooth shape read as [`crate::params::Estimate::spiky`], the vertices taken for
+    /// On a shape read as [`crate::params::Estimate::spiky`], the vertices taken for
     /// moved ones ([`crate::params::spike_candidates`]); where [`Problem::impulse_candidates`]
     /// kept nothing, the output keeps the others at their input positions unless the output
     /// itself says they were moved too ([`crate::params::MISSED_SPIKE_SHARE`]).
@@ -285,7 +285,7 @@ impl Problem {
         let impulse_candidates =
             (estimate.impulsive && estimate.flatness < 0.5 && estimate.plainness < 0.5)
                 .then(|| crate::params::impulse_candidates(&offsets, height_noise.0));
-        // Single vertices standing off a smooth shape: the vertices moved, read past the
+        // Single vertices standing off the surface: the vertices moved, read past the
         // shape's bumps (see `run`, which may keep the others where they were).
         let spike_candidates = estimate
             .spiky
@@ -451,12 +451,16 @@ pub struct DenoiseReport {
     /// output ([`DenoiseReport::surface_detail`]) or, where that was not read, of the output
     /// before they were put back (they are kept where it reads detailed, plainness under 0.5).
     pub impulse_detail: Option<f64>,
-    /// On a smooth shape read as spiky ([`crate::params::Estimate::spiky`]) where nothing was
+    /// On a shape read as spiky ([`crate::params::Estimate::spiky`]) where nothing was
     /// kept as above: the share of the vertices taken for unmoved at which the output's
     /// displacement stands alone ([`crate::params::spike_share`]); under
     /// [`crate::params::MISSED_SPIKE_SHARE`] those vertices keep their input positions
     /// ([`DenoiseReport::impulse_kept`]).
     pub missed_spikes: Option<f64>,
+    /// With [`DenoiseReport::missed_spikes`]: the share of the output's squared displacement
+    /// over the vertices taken for unmoved that is at those spikes
+    /// ([`crate::params::MissedSpikes::change`]).
+    pub missed_change: Option<f64>,
     /// Where the detailed restart was tried: the displacement of the output it started from,
     /// of the restarted one, and the target, as in [`DenoiseReport::displacements`].
     pub detail_displacements: Option<[f64; 3]>,
@@ -842,7 +846,7 @@ pub fn run(
             report.impulse_kept = Some(keep_unmoved(problem, &normals, &mut positions, &unmoved));
         }
     }
-    // The same on a spiky smooth shape (its candidates read past its bumps), where nothing
+    // The same on a spiky input (its candidates read past the bumps and creases), where nothing
     // was kept above: unless the output put back single vertices the candidates had left
     // (then many more were moved than they took, and keeping the rest would keep the noise).
     if let (true, None, Some(moved)) = (
@@ -850,7 +854,6 @@ pub fn run(
         report.impulse_kept,
         &problem.spike_candidates,
     ) {
-        let unmoved: Vec<bool> = moved.iter().map(|&m| !m).collect();
         let displacement = crate::params::signed_normal_displacements(
             &problem.topology,
             &problem.faces,
@@ -858,15 +861,17 @@ pub fn run(
             &positions,
             problem.estimate.mean_edge_length.max(1e-12),
         );
-        let missed = crate::params::spike_share(
-            &problem.topology,
-            &problem.faces,
-            &displacement,
-            Some(&unmoved),
-        );
-        report.missed_spikes = Some(missed);
-        if missed < crate::params::MISSED_SPIKE_SHARE {
-            report.impulse_kept = Some(keep_unmoved(problem, &normals, &mut positions, &unmoved));
+        let check =
+            crate::params::missed_spikes(&problem.topology, &problem.faces, &displacement, moved);
+        report.missed_spikes = Some(check.share);
+        report.missed_change = Some(check.change);
+        if check.keep() {
+            report.impulse_kept = Some(keep_unmoved(
+                problem,
+                &normals,
+                &mut positions,
+                &check.unmoved,
+            ));
         }
     }
     if positions.iter().any(|p| p.iter().any(|c| !c.is_finite())) {

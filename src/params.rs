@@ -125,8 +125,8 @@ pub struct Estimate {
     pub height_tail: f64,
     /// [`spike_share`] of the input: the share of vertices that stand alone off the surface.
     pub spike_share: f64,
-    /// A smooth shape of [`IMPULSIVE_TAIL_MIN_VERTICES`] or more whose [`spike_share`] is over
-    /// [`IMPULSIVE_SPIKE_SHARE`]: single vertices stand off it, as impulsive noise leaves them.
+    /// [`spike_share`] over [`IMPULSIVE_SPIKE_SHARE`], with at least [`SPIKY_MIN_COUNT`]
+    /// spikes: single vertices stand off the surface, as impulsive noise leaves them.
     pub spiky: bool,
     /// True when `mean_jump / median_jump` says the noise is impulsive (few large jumps).
     pub impulsive: bool,
@@ -234,29 +234,101 @@ pub const IMPULSIVE_TAIL_RATIO: f64 = 2.4;
 /// and a 61-vertex lens under σ = 0.1 read as impulsive came out at 14.7° against 5.4°).
 pub const IMPULSIVE_TAIL_MIN_VERTICES: usize = 1000;
 
-/// Impulsive noise on a smooth shape: above this [`spike_share`] the input reads
-/// [`Estimate::spiky`] and its unmoved vertices may be kept ([`spike_candidates`]; α and r
-/// are not changed). Read on smooth shapes of 1,000 vertices or more (on fewer, a handful of
-/// spikes decides it). Measured on generated shapes (spheres, tori, bumpy spheres, CAD shapes and their
-/// jittered triangulations of 1.1k–9.6k vertices) and `../shared/data`: Gaussian noise
-/// (σ = 0.05 to 0.3, along the normals and isotropic; 111 inputs) 0.0002–0.0033; impulsive
-/// noise on 5–30% of the vertices 0.0136–0.048 (70 inputs), but on bumpy spheres whose bumps
-/// are at most three edges wide 0.0026–0.021 (20).
+/// Impulsive noise: above this [`spike_share`] the input reads [`Estimate::spiky`] and its
+/// unmoved vertices may be kept ([`spike_candidates`]; α and r are not changed). Measured on
+/// generated shapes (spheres, tori, bumpy spheres, CAD shapes and their jittered
+/// triangulations of 1.1k–9.6k vertices) and `../shared/data`: Gaussian noise (σ = 0.05 to
+/// 0.3, along the normals and isotropic; 111 inputs) 0.0002–0.0033; impulsive noise on 5–30%
+/// of the vertices 0.0136–0.048 (70 inputs), but on bumpy spheres whose bumps are at most
+/// three edges wide 0.0026–0.021 (20).
 pub const IMPULSIVE_SPIKE_SHARE: f64 = 0.008;
+/// Fewer spikes than this never read as spiky, whatever their share: on a coarse mesh one or
+/// two spikes are chance (Gaussian noise gave one or two on 26–107 vertices, 0.9–3.8% of them,
+/// and keeping the rest left a 26-vertex cube at its input's 11.8° instead of 3.1°; at most
+/// two on all 136 Gaussian inputs of 26–600 vertices), while impulsive noise on 10% of 130–600
+/// vertices gave 3–14 on 15 of 20.
+pub const SPIKY_MIN_COUNT: usize = 3;
 
-/// The check behind keeping a spiky input's unmoved vertices ([`spike_candidates`]): the
-/// output's signed displacement from the input ([`signed_normal_displacements`]) has spikes
-/// ([`spike_share`]) where the output put single vertices back. Among the vertices taken for
-/// unmoved, a share of spikes over this means the output found moved vertices the candidates
-/// missed, so many that keeping the rest where they were would keep the noise (20–30% of the
-/// vertices moved): the output is left as it is. Under it, the output smoothed what the
-/// candidates left (the bumps of a surface read as plain) and the vertices are kept. Measured
-/// on 47 generated smooth inputs of 2.9k–19k faces under impulsive noise (5–30% moved,
-/// σ = 0.3–1.0), kept and fitted against left: where keeping was the worse (12, all with 20%
-/// or 30% moved) the share was 0.0118–0.0283; every input kept at this bound is better for it
-/// (shares up to 0.0099); five with 5–10% moved are left though keeping would be better
-/// (0.0130–0.0226).
+/// The check behind keeping a spiky input's unmoved vertices ([`spike_candidates`],
+/// [`missed_spikes`]): the output's signed displacement from the input
+/// ([`signed_normal_displacements`]) has spikes ([`spikes`]) where the output put single
+/// vertices back. Among the vertices taken for unmoved, a share of spikes under this means the
+/// candidates missed few: the rest are kept (less those spikes). Over it, the output found so
+/// many moved vertices the candidates missed (20–30% of the vertices moved) that keeping the
+/// rest where they were would keep the noise, unless [`MISSED_SPIKE_SHARE_MAX`] says
+/// otherwise. Measured on 103 generated inputs under impulsive noise that read spiky (5–30%
+/// of the vertices moved by σ = 0.3–1.0; spheres, tori, bumpy spheres, CAD shapes, 26–9.6k
+/// vertices): the 67 kept are all better than the output left as it was; of the 36 left, 8
+/// would have been better kept (shares 1.16–2.26%).
 pub const MISSED_SPIKE_SHARE: f64 = 0.0105;
+/// Between [`MISSED_SPIKE_SHARE`] and this, the unmoved vertices are still kept where the
+/// output's change to them is not at the spikes it put back (under [`MISSED_CHANGE_MAX`] of
+/// its squared displacement there): then the output mostly moved the vertices it should have
+/// left (a surface's detail, or its smooth parts shrunk). Where it is at them, the output
+/// mostly put back the vertices the candidates missed and left the rest (a cube's planes:
+/// 28% of it at 1.1% missed, where keeping gave 0.36° against 0.15°). Measured where the share
+/// was 1.05–2% (22 inputs): kept, a generated CAD part with 10% moved at 6.2% (1.54° → 1.00°,
+/// its oracle 0.84°) and jittered spheres with 10% moved at 4.6% / 7.0% (2.05° / 1.44° →
+/// 0.75° / 0.56°); where keeping was the worse, 8.2% and up (a bumpy sphere with 30% moved:
+/// 12.56° left, 13.89° kept, input 18.9°).
+pub const MISSED_SPIKE_SHARE_MAX: f64 = 0.02;
+/// See [`MISSED_SPIKE_SHARE_MAX`].
+pub const MISSED_CHANGE_MAX: f64 = 0.075;
+
+/// What [`missed_spikes`] read.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissedSpikes {
+    /// The share of the vertices taken for unmoved at which the output's displacement stands
+    /// alone ([`spike_share`]).
+    pub share: f64,
+    /// The share of the output's squared displacement over the vertices taken for unmoved
+    /// that is at those spikes.
+    pub change: f64,
+    /// The vertices to keep: those taken for unmoved less the spikes (the output put them
+    /// back alone, so they were moved).
+    pub unmoved: Vec<bool>,
+}
+
+impl MissedSpikes {
+    /// Whether the vertices are to be kept ([`MISSED_SPIKE_SHARE`], [`MISSED_SPIKE_SHARE_MAX`],
+    /// [`MISSED_CHANGE_MAX`]).
+    pub fn keep(&self) -> bool {
+        self.share < MISSED_SPIKE_SHARE
+            || self.share < MISSED_SPIKE_SHARE_MAX && self.change < MISSED_CHANGE_MAX
+    }
+}
+
+/// The check before a spiky input's unmoved vertices are kept: where the output's signed
+/// displacement from the input (`displacement`, [`signed_normal_displacements`]) stands alone
+/// at vertices the candidates (`moved`, [`spike_candidates`]) took for unmoved.
+pub fn missed_spikes(
+    topo: &Topology,
+    faces: &[[u32; 3]],
+    displacement: &[Option<f64>],
+    moved: &[bool],
+) -> MissedSpikes {
+    let spikes = spikes(topo, faces, displacement);
+    let n = spikes.iter().flatten().count().max(1);
+    let (mut count, mut at_spikes, mut all) = (0usize, 0.0, 0.0);
+    let mut unmoved = Vec::with_capacity(moved.len());
+    for ((&m, s), d) in moved.iter().zip(&spikes).zip(displacement) {
+        let spike = *s == Some(true);
+        if !m {
+            let d2 = d.map_or(0.0, |d| d * d);
+            all += d2;
+            if spike {
+                count += 1;
+                at_spikes += d2;
+            }
+        }
+        unmoved.push(!m && !spike);
+    }
+    MissedSpikes {
+        share: count as f64 / n as f64,
+        change: if all > 0.0 { at_spikes / all } else { 0.0 },
+        unmoved,
+    }
+}
 
 /// Where the unmoved vertices keep their input positions ([`impulse_candidates`],
 /// [`spike_candidates`]), the moved ones are fitted to them by this many steps of Sun et al.'s
@@ -531,9 +603,8 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         || flatness >= 0.5
             && stats.n_vertices >= IMPULSIVE_TAIL_MIN_VERTICES
             && stats.height_tail > IMPULSIVE_TAIL_RATIO;
-    let spiky = flatness < 0.5
-        && stats.n_vertices >= IMPULSIVE_TAIL_MIN_VERTICES
-        && stats.spike_share > IMPULSIVE_SPIKE_SHARE;
+    let spiky = stats.spike_share > IMPULSIVE_SPIKE_SHARE
+        && stats.spike_share * stats.n_vertices as f64 >= SPIKY_MIN_COUNT as f64 - 0.5;
     let shape = ShapeClass {
         mean_jump,
         impulsive,
@@ -723,29 +794,39 @@ pub fn spike_share(
     values: &[Option<f64>],
     counted: Option<&[bool]>,
 ) -> f64 {
-    use rayon::prelude::*;
-    let residual = detrended(topo, faces, values);
-    let n = residual.iter().flatten().count();
+    let spikes = spikes(topo, faces, values);
+    let n = spikes.iter().flatten().count();
     if n == 0 {
         return 0.0;
     }
-    let median = median_of(&residual);
-    let spikes = (0..values.len())
-        .into_par_iter()
-        .filter(|&v| {
-            counted.is_none_or(|c| c[v])
-                && residual[v].is_some_and(|a| {
-                    a > SPIKE_ISOLATION * median
-                        && ring(topo, faces, v)
-                            .iter()
-                            .all(|&w| residual[w as usize].is_none_or(|b| a > SPIKE_ISOLATION * b))
-                })
-        })
+    let count = spikes
+        .iter()
+        .enumerate()
+        .filter(|&(v, s)| *s == Some(true) && counted.is_none_or(|c| c[v]))
         .count();
-    spikes as f64 / n as f64
+    count as f64 / n as f64
 }
 
-/// The vertices impulsive noise moved on a smooth shape read as [`Estimate::spiky`]: a
+/// Where a field stands alone (see [`spike_share`]): `Some(true)` at a spike, `None` where
+/// the vertex has no [`detrended`] value.
+pub fn spikes(topo: &Topology, faces: &[[u32; 3]], values: &[Option<f64>]) -> Vec<Option<bool>> {
+    use rayon::prelude::*;
+    let residual = detrended(topo, faces, values);
+    let median = median_of(&residual);
+    (0..values.len())
+        .into_par_iter()
+        .map(|v| {
+            residual[v].map(|a| {
+                a > SPIKE_ISOLATION * median
+                    && ring(topo, faces, v)
+                        .iter()
+                        .all(|&w| residual[w as usize].is_none_or(|b| a > SPIKE_ISOLATION * b))
+            })
+        })
+        .collect()
+}
+
+/// The vertices impulsive noise moved on a shape read as [`Estimate::spiky`]: a
 /// [`detrended`] umbrella offset over [`IMPULSE_CANDIDATE_FACTOR`] times the median (or none
 /// read). Detrended, the offsets of a bumpy surface's unmoved vertices no longer carry the
 /// bumps, so fewer of them are taken for moved ones than by [`impulse_candidates`] (on

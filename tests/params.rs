@@ -646,7 +646,8 @@ fn the_rule_blends_its_classes_continuously() {
 
 /// The rule against the oracle (a local `tune`, factors 1/2 to 2) on generated shapes of each
 /// class: the default must be within 15% of the best MSAE found (measured: sphere 1.12, part
-/// with isotropic noise 1.00, part with impulsive noise 1.04; the rule of the previous version
+/// with isotropic noise 1.00, part with impulsive noise 1.04, 1.12 since the unmoved vertices are
+/// kept on CAD shapes, whose oracle moved lower; the rule of the previous version
 /// gave the sphere 3–9× its oracle's error).
 #[test]
 fn the_default_is_near_the_oracle_on_each_class() {
@@ -1073,20 +1074,27 @@ fn under_impulsive_noise_a_detailed_surface_keeps_its_unmoved_vertices() {
         "{before:.3}° -> {after:.3}° ({every:.3}°)"
     );
 
-    // A torus has no detail: smoothing every vertex is right, and none is kept.
-    let input = impulsive(&generate::torus(40, 16, 0.4), 23);
+    // A torus has no detail: the detail reading keeps nothing, and the spike reading decides
+    // (its candidates read past the bend).
+    let clean = generate::torus(40, 16, 0.4);
+    let input = impulsive(&clean, 23);
     let problem = Problem::new(&input, "torus").expect("problem");
     assert!(
-        problem.impulse_candidates.is_some(),
+        problem.impulse_candidates.is_some() && problem.spike_candidates.is_some(),
         "{:?}",
         problem.estimate
     );
-    let r = run_default(&problem).report;
+    let default = run_default(&problem);
+    let r = &default.report;
     let d = r.impulse_detail.expect("read");
     assert!(
-        d < params::DETAIL_PLAIN && r.impulse_kept.is_none(),
+        d < params::DETAIL_PLAIN && r.missed_spikes.is_some(),
         "{r:?}"
     );
+    let before = msae_deg_of(&input, &clean);
+    let after = msae_deg(default, &input, &clean);
+    eprintln!("torus, 5% moved: input {before:.3}°, output {after:.3}°");
+    assert!(after < 0.8 * before, "{before:.3}° -> {after:.3}°");
 }
 
 #[test]
@@ -1351,13 +1359,20 @@ fn single_vertices_off_a_bumpy_surface_read_as_plain_are_kept_where_they_were() 
     let missed = r.missed_spikes.expect("read");
     let kept = r.impulse_kept.expect("kept");
     assert!(missed < params::MISSED_SPIKE_SHARE, "{missed}");
-    assert_eq!(kept, moved.iter().filter(|&&m| !m).count());
+    // The kept vertices are those taken for unmoved less the few the output put back alone,
+    // and they keep their input positions bit for bit; the candidates moved.
+    let unmoved = moved.iter().filter(|&&m| !m).count();
+    assert!(
+        kept <= unmoved && kept > 95 * unmoved / 100,
+        "{kept} of {unmoved}"
+    );
     let out = default.into_mesh(&input);
-    for (v, m) in moved.iter().enumerate() {
-        if !m {
-            assert_eq!(out.positions[v], input.positions[v], "vertex {v}");
-        }
-    }
+    let at_input = |v: usize| out.positions[v] == input.positions[v];
+    let kept_found = (0..moved.len())
+        .filter(|&v| !moved[v] && at_input(v))
+        .count();
+    assert_eq!(kept_found, kept);
+    assert!((0..moved.len()).all(|v| !moved[v] || !at_input(v)));
     let a = tvdenoise::metrics::face_normal_angles(&out, &clean).expect("angles");
     let after = a.iter().sum::<f64>() / a.len() as f64;
     let before = msae_deg_of(&input, &clean);

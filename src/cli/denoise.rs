@@ -329,14 +329,14 @@ fn print_summary(s: &Summary) {
             let spikes = r.estimate.map_or(0.0, |e| e.spike_share);
             match kept {
                 Some(kept) => println!(
-                    "single vertices stand off the smooth surface ({:.2}% spikes): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, under {}%)",
+                    "single vertices stand off the surface ({:.2}% spikes): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, under {}%)",
                     100.0 * spikes,
                     r.n_vertices,
                     100.0 * missed,
                     100.0 * tvdenoise::params::MISSED_SPIKE_SHARE
                 ),
                 None => println!(
-                    "single vertices stand off the smooth surface ({:.2}% spikes), but the output put back {:.2}% of those taken for unmoved alone (over {}%): more were moved, and every vertex keeps its output position",
+                    "single vertices stand off the surface ({:.2}% spikes), but the output put back {:.2}% of those taken for unmoved alone (over {}%): more were moved, and every vertex keeps its output position",
                     100.0 * spikes,
                     100.0 * missed,
                     100.0 * tvdenoise::params::MISSED_SPIKE_SHARE
