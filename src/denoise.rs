@@ -254,7 +254,10 @@ impl Problem {
             &smooth,
         );
         let (height_noise, height_tail) = crate::params::height_noise_and_tail(&offsets);
-        let spike_share = crate::params::spike_share(&topology, &mesh.faces, &offsets, None);
+        let residual = crate::params::detrended(&topology, &mesh.faces, &offsets);
+        let (spike_count, spike_share) = crate::params::spike_count_and_share(
+            &crate::params::spikes(&topology, &mesh.faces, &residual),
+        );
         let estimate = estimate(
             crate::params::InputStatistics {
                 n_vertices: topology.n_vertices,
@@ -268,6 +271,7 @@ impl Problem {
                 curvature_jump: geometric.map(|g| g.1),
                 height_noise,
                 height_tail,
+                spike_count,
                 spike_share,
                 fitted_height_noise: crate::params::fitted_height_noise(
                     &topology,
@@ -289,7 +293,8 @@ impl Problem {
         // shape's bumps (see `run`, which may keep the others where they were).
         let spike_candidates = estimate
             .spiky
-            .then(|| crate::params::spike_candidates(&topology, &mesh.faces, &offsets));
+            .then(|| crate::params::spike_candidates(&residual));
+        drop(residual);
         drop(offsets);
         let mut n_folded_input = 0;
         if orient_folds {
@@ -453,7 +458,7 @@ pub struct DenoiseReport {
     pub impulse_detail: Option<f64>,
     /// On a shape read as spiky ([`crate::params::Estimate::spiky`]) where nothing was
     /// kept as above: the share of the vertices taken for unmoved at which the output's
-    /// displacement stands alone ([`crate::params::spike_share`]); under
+    /// displacement stands alone ([`crate::params::spikes`]); under
     /// [`crate::params::MISSED_SPIKE_SHARE`] those vertices keep their input positions
     /// ([`DenoiseReport::impulse_kept`]).
     pub missed_spikes: Option<f64>,

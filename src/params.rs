@@ -123,9 +123,10 @@ pub struct Estimate {
     /// [`height_noise_and_tail`]'s tail ratio of the input (80th percentile of the umbrella
     /// offsets over their median).
     pub height_tail: f64,
-    /// [`spike_share`] of the input: the share of vertices that stand alone off the surface.
+    /// The share of the input's vertices that stand alone off the surface ([`spikes`] of its
+    /// umbrella offsets).
     pub spike_share: f64,
-    /// [`spike_share`] over [`IMPULSIVE_SPIKE_SHARE`], with at least [`SPIKY_MIN_COUNT`]
+    /// [`Estimate::spike_share`] over [`IMPULSIVE_SPIKE_SHARE`], with at least [`SPIKY_MIN_COUNT`]
     /// spikes: single vertices stand off the surface, as impulsive noise leaves them.
     pub spiky: bool,
     /// True when `mean_jump / median_jump` says the noise is impulsive (few large jumps).
@@ -234,7 +235,7 @@ pub const IMPULSIVE_TAIL_RATIO: f64 = 2.4;
 /// and a 61-vertex lens under σ = 0.1 read as impulsive came out at 14.7° against 5.4°).
 pub const IMPULSIVE_TAIL_MIN_VERTICES: usize = 1000;
 
-/// Impulsive noise: above this [`spike_share`] the input reads [`Estimate::spiky`] and its
+/// Impulsive noise: above this [`Estimate::spike_share`] the input reads [`Estimate::spiky`] and its
 /// unmoved vertices may be kept ([`spike_candidates`]; α and r are not changed). Measured on
 /// generated shapes (spheres, tori, bumpy spheres, CAD shapes and their jittered
 /// triangulations of 1.1k–9.6k vertices) and `../shared/data`: Gaussian noise (σ = 0.05 to
@@ -279,7 +280,7 @@ pub const MISSED_CHANGE_MAX: f64 = 0.075;
 #[derive(Debug, Clone, PartialEq)]
 pub struct MissedSpikes {
     /// The share of the vertices taken for unmoved at which the output's displacement stands
-    /// alone ([`spike_share`]).
+    /// alone ([`spikes`]).
     pub share: f64,
     /// The share of the output's squared displacement over the vertices taken for unmoved
     /// that is at those spikes.
@@ -307,7 +308,7 @@ pub fn missed_spikes(
     displacement: &[Option<f64>],
     moved: &[bool],
 ) -> MissedSpikes {
-    let spikes = spikes(topo, faces, displacement);
+    let spikes = spikes(topo, faces, &detrended(topo, faces, displacement));
     let n = spikes.iter().flatten().count().max(1);
     let (mut count, mut at_spikes, mut all) = (0usize, 0.0, 0.0);
     let mut unmoved = Vec::with_capacity(moved.len());
@@ -564,7 +565,8 @@ pub struct InputStatistics {
     pub height_noise: (f64, f64),
     /// [`height_noise_and_tail`]'s tail ratio of the input.
     pub height_tail: f64,
-    /// [`spike_share`] of the input.
+    /// [`spike_count_and_share`] of the input's umbrella offsets.
+    pub spike_count: usize,
     pub spike_share: f64,
     /// [`fitted_height_noise`] of the input.
     pub fitted_height_noise: Option<(f64, f64)>,
@@ -603,8 +605,7 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         || flatness >= 0.5
             && stats.n_vertices >= IMPULSIVE_TAIL_MIN_VERTICES
             && stats.height_tail > IMPULSIVE_TAIL_RATIO;
-    let spiky = stats.spike_share > IMPULSIVE_SPIKE_SHARE
-        && stats.spike_share * stats.n_vertices as f64 >= SPIKY_MIN_COUNT as f64 - 0.5;
+    let spiky = stats.spike_share > IMPULSIVE_SPIKE_SHARE && stats.spike_count >= SPIKY_MIN_COUNT;
     let shape = ShapeClass {
         mean_jump,
         impulsive,
@@ -670,7 +671,7 @@ pub fn height_noise(
 }
 
 /// Each vertex's signed umbrella offset `(c̄_v − p_v) · n_v / h̄_v` ([`height_noise`] reads
-/// its magnitude; [`spike_share`] its sign too), `None` where the vertex has no star to read
+/// its magnitude; [`spikes`] its sign too), `None` where the vertex has no star to read
 /// (no faces, a zero normal sum or zero-length edges).
 pub fn umbrella_offsets(
     topo: &crate::topology::Topology,
@@ -726,7 +727,7 @@ pub fn height_noise_and_tail(offsets: &[Option<f64>]) -> ((f64, f64), f64) {
 }
 
 /// A spike is a vertex whose detrended offset is over this many times every neighbour's
-/// ([`spike_share`]).
+/// ([`spikes`]).
 pub const SPIKE_ISOLATION: f64 = 3.0;
 
 /// The distinct vertices that share a face with `v`.
@@ -776,44 +777,22 @@ fn median_of(values: &[Option<f64>]) -> f64 {
     *all.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1
 }
 
-/// The share of vertices (over those with a value) at which a field stands alone: its
-/// [`detrended`] value is over [`SPIKE_ISOLATION`] times every neighbour's and times the
-/// median over all vertices. Only the vertices `counted` marks are counted (all where `None`).
+/// Where a field stands alone, read from its [`detrended`] values `residual`: over
+/// [`SPIKE_ISOLATION`] times every neighbour's and times the median over all vertices
+/// (`Some(true)`; `None` where the vertex has no detrended value).
 ///
 /// On the input's signed umbrella offsets ([`umbrella_offsets`]) this tells impulsive noise:
 /// it moves single vertices and leaves their neighbours, so the moved vertex stands out about
 /// seven times its ring, while under Gaussian noise every vertex moves and the neighbours'
 /// offsets share each other's. So Gaussian noise gives few spikes and impulsive noise many,
-/// whatever the surface's shape (the distribution tests of [`IMPULSIVE_HEIGHT_RATIO`] and
+/// whatever the surface's shape (the distribution tests of `IMPULSIVE_HEIGHT_RATIO` and
 /// [`IMPULSIVE_TAIL_RATIO`] read the shape's bend and detail with the noise); see
 /// [`IMPULSIVE_SPIKE_SHARE`]. On an output's displacement from the input it tells the single
 /// vertices the output put back (see [`MISSED_SPIKE_SHARE`]).
-pub fn spike_share(
-    topo: &Topology,
-    faces: &[[u32; 3]],
-    values: &[Option<f64>],
-    counted: Option<&[bool]>,
-) -> f64 {
-    let spikes = spikes(topo, faces, values);
-    let n = spikes.iter().flatten().count();
-    if n == 0 {
-        return 0.0;
-    }
-    let count = spikes
-        .iter()
-        .enumerate()
-        .filter(|&(v, s)| *s == Some(true) && counted.is_none_or(|c| c[v]))
-        .count();
-    count as f64 / n as f64
-}
-
-/// Where a field stands alone (see [`spike_share`]): `Some(true)` at a spike, `None` where
-/// the vertex has no [`detrended`] value.
-pub fn spikes(topo: &Topology, faces: &[[u32; 3]], values: &[Option<f64>]) -> Vec<Option<bool>> {
+pub fn spikes(topo: &Topology, faces: &[[u32; 3]], residual: &[Option<f64>]) -> Vec<Option<bool>> {
     use rayon::prelude::*;
-    let residual = detrended(topo, faces, values);
-    let median = median_of(&residual);
-    (0..values.len())
+    let median = median_of(residual);
+    (0..residual.len())
         .into_par_iter()
         .map(|v| {
             residual[v].map(|a| {
@@ -826,14 +805,20 @@ pub fn spikes(topo: &Topology, faces: &[[u32; 3]], values: &[Option<f64>]) -> Ve
         .collect()
 }
 
+/// The number of [`spikes`] and their share of the vertices read.
+pub fn spike_count_and_share(spikes: &[Option<bool>]) -> (usize, f64) {
+    let n = spikes.iter().flatten().count();
+    let count = spikes.iter().filter(|s| **s == Some(true)).count();
+    (count, if n > 0 { count as f64 / n as f64 } else { 0.0 })
+}
+
 /// The vertices impulsive noise moved on a shape read as [`Estimate::spiky`]: a
 /// [`detrended`] umbrella offset over [`IMPULSE_CANDIDATE_FACTOR`] times the median (or none
 /// read). Detrended, the offsets of a bumpy surface's unmoved vertices no longer carry the
 /// bumps, so fewer of them are taken for moved ones than by [`impulse_candidates`] (on
 /// generated bumpy spheres with 20% of the vertices moved: 4.7–5.2° kept against 6.5–6.8°).
-pub fn spike_candidates(topo: &Topology, faces: &[[u32; 3]], offsets: &[Option<f64>]) -> Vec<bool> {
-    let residual = detrended(topo, faces, offsets);
-    let median = median_of(&residual);
+pub fn spike_candidates(residual: &[Option<f64>]) -> Vec<bool> {
+    let median = median_of(residual);
     residual
         .iter()
         .map(|r| r.is_none_or(|d| d > IMPULSE_CANDIDATE_FACTOR * median))
