@@ -185,7 +185,7 @@ pub struct Problem {
     /// On a shape read as [`crate::params::Estimate::spiky`], the vertices taken for
     /// moved ones ([`crate::params::spike_candidates`]); where [`Problem::impulse_candidates`]
     /// kept nothing, the output keeps the others at their input positions unless the output
-    /// itself says they were moved too ([`crate::params::MISSED_SPIKE_SHARE`]).
+    /// itself says many of them were moved too ([`crate::params::MissedSpikes::keep`]).
     pub spike_candidates: Option<Vec<bool>>,
 }
 
@@ -458,9 +458,9 @@ pub struct DenoiseReport {
     pub impulse_detail: Option<f64>,
     /// On a shape read as spiky ([`crate::params::Estimate::spiky`]) where nothing was
     /// kept as above: the share of the vertices taken for unmoved at which the output's
-    /// displacement stands alone ([`crate::params::spikes`]); under
-    /// [`crate::params::MISSED_SPIKE_SHARE`] those vertices keep their input positions
-    /// ([`DenoiseReport::impulse_kept`]).
+    /// displacement stands alone ([`crate::params::spikes`]); where
+    /// [`crate::params::MissedSpikes::keep`] says so, those vertices but the spikes keep
+    /// their input positions ([`DenoiseReport::impulse_kept`]).
     pub missed_spikes: Option<f64>,
     /// With [`DenoiseReport::missed_spikes`]: the share of the output's squared displacement
     /// over the vertices taken for unmoved that is at those spikes
@@ -831,7 +831,7 @@ pub fn run(
     report.n_folded_input = problem.n_folded_input;
     // Two-phase impulse removal: on a surface with detail, the vertices the noise did not
     // move keep their input positions (not with Sun et al.'s update as published), and the
-    // moved ones are fitted to them ([`refit_moved`]). Whether the surface has detail is read
+    // moved ones are fitted to them ([`keep_unmoved`]). Whether the surface has detail is read
     // once the noise is gone ([`surface_detail`]): on the first pass's output where that was
     // read (so this and the impulse restart agree), else on the output.
     if let (true, Some(moved)) = (opts.trust_faces, &problem.impulse_candidates) {
