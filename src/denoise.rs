@@ -179,13 +179,15 @@ pub struct Problem {
     /// Parameters estimated from the input (used where the options leave them open).
     pub estimate: Estimate,
     /// Under impulsive noise on a detailed smooth shape, the vertices taken for moved ones
-    /// ([`crate::params::impulse_candidates`]); the output keeps the others at their input
-    /// positions. `None` elsewhere, and on the refined problems of later passes.
+    /// ([`crate::params::impulse_candidates`]); where the input does not read spiky
+    /// ([`Problem::spike_candidates`], which take their place) and the output has detail, the
+    /// output keeps the others at their input positions. `None` elsewhere, and on the refined
+    /// problems of later passes. Their presence starts the impulse restart.
     pub impulse_candidates: Option<Vec<bool>>,
     /// On a shape read as [`crate::params::Estimate::spiky`], the vertices taken for
-    /// moved ones ([`crate::params::spike_candidates`]); where [`Problem::impulse_candidates`]
-    /// kept nothing, the output keeps the others at their input positions unless the output
-    /// itself says many of them were moved too ([`crate::params::MissedSpikes::keep`]).
+    /// moved ones ([`crate::params::spike_candidates`]); the output keeps the others at their
+    /// input positions unless the output itself says many of them were moved too
+    /// ([`crate::params::MissedSpikes::keep`]).
     pub spike_candidates: Option<Vec<bool>>,
 }
 
@@ -446,8 +448,9 @@ pub struct DenoiseReport {
     /// [`crate::params::normal_displacement`] was over
     /// [`crate::params::PLAIN_DISPLACEMENT_MAX`] × the noise's (α and r above are those).
     pub detail_restart: bool,
-    /// Under impulsive noise on a detailed smooth shape, the vertices kept at their input
-    /// positions (those not taken for moved ones: [`Problem::impulse_candidates`]).
+    /// Under impulsive noise, the vertices kept at their input positions (those not taken
+    /// for moved ones: [`Problem::spike_candidates`] less the output's spikes, or
+    /// [`Problem::impulse_candidates`] where the input does not read spiky).
     pub impulse_kept: Option<usize>,
     /// Whether the first pass was run again at r × [`crate::params::IMPULSE_R_FACTOR`]
     /// (impulsive noise on a surface whose first output has detail; α and r above are those).
@@ -456,8 +459,7 @@ pub struct DenoiseReport {
     /// output ([`DenoiseReport::surface_detail`]) or, where that was not read, of the output
     /// before they were put back (they are kept where it reads detailed, plainness under 0.5).
     pub impulse_detail: Option<f64>,
-    /// On a shape read as spiky ([`crate::params::Estimate::spiky`]) where nothing was
-    /// kept as above: the share of the vertices taken for unmoved at which the output's
+    /// On a shape read as spiky ([`crate::params::Estimate::spiky`]): the share of the vertices taken for unmoved at which the output's
     /// displacement stands alone ([`crate::params::spikes`]); where
     /// [`crate::params::MissedSpikes::keep`] says so, those vertices but the spikes keep
     /// their input positions ([`DenoiseReport::impulse_kept`]).
@@ -829,12 +831,17 @@ pub fn run(
         )?;
     }
     report.n_folded_input = problem.n_folded_input;
-    // Two-phase impulse removal: on a surface with detail, the vertices the noise did not
-    // move keep their input positions (not with Sun et al.'s update as published), and the
-    // moved ones are fitted to them ([`keep_unmoved`]). Whether the surface has detail is read
-    // once the noise is gone ([`surface_detail`]): on the first pass's output where that was
-    // read (so this and the impulse restart agree), else on the output.
-    if let (true, Some(moved)) = (opts.trust_faces, &problem.impulse_candidates) {
+    // Two-phase impulse removal: the vertices the noise did not move keep their input
+    // positions (not with Sun et al.'s update as published), and the moved ones are fitted to
+    // them ([`keep_unmoved`]). Where the input does not read spiky, by the umbrella offsets'
+    // candidates on a surface with detail, read once the noise is gone ([`surface_detail`]):
+    // on the first pass's output where that was read (so this and the impulse restart agree),
+    // else on the output.
+    if let (true, Some(moved), None) = (
+        opts.trust_faces,
+        &problem.impulse_candidates,
+        &problem.spike_candidates,
+    ) {
         let detail = report.surface_detail.unwrap_or_else(|| {
             let geometry = Geometry::new(&problem.topology, &positions, &problem.faces);
             crate::params::surface_detail(
@@ -851,14 +858,9 @@ pub fn run(
             report.impulse_kept = Some(keep_unmoved(problem, &normals, &mut positions, &unmoved));
         }
     }
-    // The same on a spiky input (its candidates read past the bumps and creases), where nothing
-    // was kept above: unless the output put back single vertices the candidates had left
+    // On a spiky input, by its spikes' candidates (read past the bumps and creases): unless the output put back single vertices the candidates had left
     // (then many more were moved than they took, and keeping the rest would keep the noise).
-    if let (true, None, Some(moved)) = (
-        opts.trust_faces,
-        report.impulse_kept,
-        &problem.spike_candidates,
-    ) {
+    if let (true, Some(moved)) = (opts.trust_faces, &problem.spike_candidates) {
         let displacement = crate::params::signed_normal_displacements(
             &problem.topology,
             &problem.faces,

@@ -543,8 +543,11 @@ const R_SMOOTH_LOW: f64 = 0.05;
 /// (oracle 2.137° at α 909, r 0.084) and bunny 2.846 / 2.834 / 2.857 / 2.902°. (Raising r
 /// from the start instead cut a coarse torus, 1.3k faces with 5% of its vertices moved, into
 /// facets: 2.61° → 4.69° against an input at 4.21°; the restart runs only where the first
-/// output reads detailed.)
-pub const IMPULSE_R_FACTOR: f64 = 1.6;
+/// output reads detailed.) That was 1.6; with the spikes' candidates and the moved vertices
+/// fitted to the kept ones, factors 1.6 / 2 / 2.5 / 3 gave igea 1.217 / 1.150 / 1.122 /
+/// 1.116° (its oracle 1.072° at α 643, r 0.067, where the default's α is 1081) and bunny
+/// 1.709 / 1.713 / 1.734 / 1.779° (oracle 1.709° at the default's α and r at 1.6).
+pub const IMPULSE_R_FACTOR: f64 = 2.5;
 
 /// The noisy normals' statistics [`estimate`] reads.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1031,25 +1031,28 @@ fn under_impulsive_noise_a_detailed_surface_keeps_its_unmoved_vertices() {
     let clean = generate::bumpy_sphere(32, 0.015, 12.0);
     let input = impulsive(&clean, 31);
     let problem = Problem::new(&input, "bumpy").expect("problem");
-    let moved = problem
-        .impulse_candidates
-        .clone()
-        .expect("impulsive noise on an organic shape");
+    assert!(
+        problem.impulse_candidates.is_some(),
+        "impulsive noise on an organic shape"
+    );
+    // It reads spiky too, and the spikes' candidates are the ones kept by.
+    let moved = problem.spike_candidates.clone().expect("spiky");
     let default = run_default(&problem);
     let r = &default.report;
-    let kept = r.impulse_kept.expect("the output has detail");
-    assert!(r.impulse_restart, "{r:?}");
+    let kept = r.impulse_kept.expect("kept");
+    assert!(r.impulse_restart && r.missed_spikes.is_some(), "{r:?}");
     assert!(
         kept > 8 * input.n_vertices() / 10,
         "{kept} of {}",
         input.n_vertices()
     );
     let out = default.into_mesh(&input);
-    for (v, m) in moved.iter().enumerate() {
-        if !m {
-            assert_eq!(out.positions[v], input.positions[v], "vertex {v}");
-        }
-    }
+    let at_input = |v: usize| out.positions[v] == input.positions[v];
+    let kept_found = (0..moved.len())
+        .filter(|&v| !moved[v] && at_input(v))
+        .count();
+    assert_eq!(kept_found, kept);
+    assert!((0..moved.len()).all(|v| !moved[v] || !at_input(v)));
     let a = tvdenoise::metrics::face_normal_angles(&out, &clean).expect("angles");
     let after = a.iter().sum::<f64>() / a.len() as f64;
     let before = msae_deg_of(&input, &clean);
@@ -1074,8 +1077,8 @@ fn under_impulsive_noise_a_detailed_surface_keeps_its_unmoved_vertices() {
         "{before:.3}° -> {after:.3}° ({every:.3}°)"
     );
 
-    // A torus has no detail: the detail reading keeps nothing, and the spike reading decides
-    // (its candidates read past the bend).
+    // A torus has no detail, so the detail reading would keep nothing; it reads spiky, and
+    // the spike reading decides (its candidates read past the bend).
     let clean = generate::torus(40, 16, 0.4);
     let input = impulsive(&clean, 23);
     let problem = Problem::new(&input, "torus").expect("problem");
@@ -1086,9 +1089,8 @@ fn under_impulsive_noise_a_detailed_surface_keeps_its_unmoved_vertices() {
     );
     let default = run_default(&problem);
     let r = &default.report;
-    let d = r.impulse_detail.expect("read");
     assert!(
-        d < params::DETAIL_PLAIN && r.missed_spikes.is_some(),
+        r.impulse_detail.is_none() && r.missed_spikes.is_some(),
         "{r:?}"
     );
     let before = msae_deg_of(&input, &clean);
