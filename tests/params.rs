@@ -33,6 +33,17 @@ fn msae_deg_of(mesh: &Mesh, clean: &Mesh) -> f64 {
     a.iter().sum::<f64>() / a.len() as f64
 }
 
+/// The output keeps exactly `kept` of the vertices not in `moved` at their input positions,
+/// bit for bit, and moves every vertex in `moved`.
+fn assert_kept_bit_for_bit(out: &Mesh, input: &Mesh, moved: &[bool], kept: usize) {
+    let at_input = |v: usize| out.positions[v] == input.positions[v];
+    let kept_found = (0..moved.len())
+        .filter(|&v| !moved[v] && at_input(v))
+        .count();
+    assert_eq!(kept_found, kept);
+    assert!((0..moved.len()).all(|v| !moved[v] || !at_input(v)));
+}
+
 /// The default run on `problem`.
 fn run_default(problem: &Problem) -> tvdenoise::denoise::Denoised {
     let opts = tvdenoise::denoise::DenoiseOptions::default();
@@ -1047,12 +1058,7 @@ fn under_impulsive_noise_a_detailed_surface_keeps_its_unmoved_vertices() {
         input.n_vertices()
     );
     let out = default.into_mesh(&input);
-    let at_input = |v: usize| out.positions[v] == input.positions[v];
-    let kept_found = (0..moved.len())
-        .filter(|&v| !moved[v] && at_input(v))
-        .count();
-    assert_eq!(kept_found, kept);
-    assert!((0..moved.len()).all(|v| !moved[v] || !at_input(v)));
+    assert_kept_bit_for_bit(&out, &input, &moved, kept);
     let a = tvdenoise::metrics::face_normal_angles(&out, &clean).expect("angles");
     let after = a.iter().sum::<f64>() / a.len() as f64;
     let before = msae_deg_of(&input, &clean);
@@ -1369,18 +1375,12 @@ fn single_vertices_off_a_bumpy_surface_read_as_plain_are_kept_where_they_were() 
         "{kept} of {unmoved}"
     );
     let out = default.into_mesh(&input);
-    let at_input = |v: usize| out.positions[v] == input.positions[v];
-    let kept_found = (0..moved.len())
-        .filter(|&v| !moved[v] && at_input(v))
-        .count();
-    assert_eq!(kept_found, kept);
-    assert!((0..moved.len()).all(|v| !moved[v] || !at_input(v)));
+    assert_kept_bit_for_bit(&out, &input, &moved, kept);
     let a = tvdenoise::metrics::face_normal_angles(&out, &clean).expect("angles");
     let after = a.iter().sum::<f64>() / a.len() as f64;
     let before = msae_deg_of(&input, &clean);
     eprintln!("bumpy sphere, 5% moved: input {before:.3}°, kept {after:.3}° (missed {missed:.4})");
-    // 1.80° with the moved vertices fitted to the kept ones, 2.08° where they stayed at the
-    // smoothed output's positions.
+    // 1.86° with the moved vertices fitted to the kept ones (2.08° before the fit).
     assert!(after < 0.56 * before, "{before:.3}° -> {after:.3}°");
 
     // 30% moved: the output puts back many single vertices the candidates missed, so keeping
