@@ -772,12 +772,7 @@ pub fn detrended(topo: &Topology, faces: &[[u32; 3]], values: &[Option<f64>]) ->
 
 /// The median of the values read (0 where none are).
 fn median_of(values: &[Option<f64>]) -> f64 {
-    let mut all: Vec<f64> = values.iter().flatten().copied().collect();
-    if all.is_empty() {
-        return 0.0;
-    }
-    let mid = all.len() / 2;
-    *all.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1
+    median_and_rms(&mut values.iter().flatten().copied().collect::<Vec<f64>>()).0
 }
 
 /// Where a field stands alone, read from its [`detrended`] values `residual`: over
