@@ -282,6 +282,7 @@ impl Problem {
                     &geometry.areas,
                     &smooth,
                 ),
+                detrended_height_noise: crate::params::detrended_height_noise(&residual),
             },
             &mut magnitudes,
         );

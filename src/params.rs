@@ -115,11 +115,18 @@ pub struct Estimate {
     /// The height noise the rule reads, median and root mean square:
     /// [`curvature_free_height_noise`] of the two below.
     pub height_noise: (f64, f64),
+    /// The height noise α reads ([`ShapeClass::height_noise`]): under Gaussian noise,
+    /// [`curvature_free_height_noise`] of the umbrella's and [`bend_free_reading`] of the fit's
+    /// and the [`detrended_height_noise`]; under impulsive noise the same as `height_noise`.
+    pub alpha_height_noise: (f64, f64),
     /// [`height_noise`] (the umbrella offset) of the input: median and root mean square.
     pub umbrella_height_noise: (f64, f64),
     /// [`fitted_height_noise`] of the input (median and root mean square), `None` where too
     /// few vertices have a two-ring to fit.
     pub fitted_height_noise: Option<(f64, f64)>,
+    /// [`detrended_height_noise`] of the input (median and root mean square), `None` where no
+    /// vertex has a ring to read.
+    pub detrended_height_noise: Option<(f64, f64)>,
     /// [`height_noise_and_tail`]'s tail ratio of the input (80th percentile of the umbrella
     /// offsets over their median).
     pub height_tail: f64,
@@ -145,7 +152,7 @@ impl Estimate {
             impulsive: self.impulsive,
             flatness: self.flatness,
             plainness: self.plainness,
-            height_noise: self.height_noise,
+            height_noise: self.alpha_height_noise,
             normal_spread: self.normal_spread,
             mean_edge_length: self.mean_edge_length,
             curvature_jump: self.curvature_jump.unwrap_or(PLAIN_CURVATURE_REF),
@@ -573,6 +580,8 @@ pub struct InputStatistics {
     pub spike_share: f64,
     /// [`fitted_height_noise`] of the input.
     pub fitted_height_noise: Option<(f64, f64)>,
+    /// [`detrended_height_noise`] of the input.
+    pub detrended_height_noise: Option<(f64, f64)>,
 }
 
 /// Estimates α and r from the noisy normals' statistics.
@@ -609,6 +618,18 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
             && stats.n_vertices >= IMPULSIVE_TAIL_MIN_VERTICES
             && stats.height_tail > IMPULSIVE_TAIL_RATIO;
     let spiky = stats.spike_share > IMPULSIVE_SPIKE_SHARE && stats.spike_count >= SPIKY_MIN_COUNT;
+    // Under Gaussian noise α reads the detrended offsets too: where the surface turns faster
+    // than a quadric over the two-ring follows, they still read the noise. (Not under impulsive
+    // noise, whose median vertex did not move: there the ring median takes the bend and the
+    // noise alike.)
+    let alpha_height_noise = if impulsive || spiky {
+        height_noise
+    } else {
+        curvature_free_height_noise(
+            stats.height_noise,
+            bend_free_reading(stats.fitted_height_noise, stats.detrended_height_noise),
+        )
+    };
     let shape = ShapeClass {
         mean_jump,
         impulsive,
@@ -617,7 +638,7 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
             .erosion
             .map_or(0.0, plainness)
             .max(stats.geometric_erosion.map_or(0.0, geometric_plainness)),
-        height_noise,
+        height_noise: alpha_height_noise,
         normal_spread: stats.normal_spread,
         mean_edge_length: if stats.n_jump_edges > 0 {
             stats.total_length / stats.n_jump_edges as f64
@@ -641,8 +662,10 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         flatness: shape.flatness,
         plainness: shape.plainness,
         height_noise,
+        alpha_height_noise,
         umbrella_height_noise: stats.height_noise,
         fitted_height_noise: stats.fitted_height_noise,
+        detrended_height_noise: stats.detrended_height_noise,
         height_tail: stats.height_tail,
         spike_share: stats.spike_share,
         spiky,
@@ -911,6 +934,40 @@ pub fn curvature_free_height_noise(umbrella: (f64, f64), fitted: Option<(f64, f6
         umbrella.0 * (1.0 - w) + fitted.0 * w,
         umbrella.1 * (1.0 - w) + fitted.1 * w,
     )
+}
+
+/// The [`detrended`] umbrella offsets' median and root mean square over those of the umbrella
+/// offsets themselves under Gaussian noise on a fine surface, where the ring median takes away
+/// nothing of the shape: the scales [`detrended_height_noise`] divides by, so that it reads
+/// the umbrella offset's level where the two agree.
+pub const DETRENDED_SCALE_MEDIAN: f64 = 1.3;
+pub const DETRENDED_SCALE_RMS: f64 = 1.3;
+
+/// A noise level from the [`detrended`] umbrella offsets `residual` (each vertex's offset less
+/// its ring's median), scaled to the umbrella offset's ([`DETRENDED_SCALE_MEDIAN`],
+/// [`DETRENDED_SCALE_RMS`]): median and root mean square, `None` where no vertex was read.
+/// The ring median carries the bend, so this reads the noise where the surface turns by much
+/// per edge and varies too fast for a quadric over the two-ring ([`fitted_height_noise`]):
+/// a torus whose tube has six edges around.
+pub fn detrended_height_noise(residual: &[Option<f64>]) -> Option<(f64, f64)> {
+    let mut values: Vec<f64> = residual.iter().flatten().copied().collect();
+    if values.is_empty() {
+        return None;
+    }
+    let (median, rms) = median_and_rms(&mut values);
+    Some((median / DETRENDED_SCALE_MEDIAN, rms / DETRENDED_SCALE_RMS))
+}
+
+/// The bend-free reading [`curvature_free_height_noise`] moves to: of the quadric fit's and the
+/// detrended offsets' (either may be missing), the one with the smaller median.
+pub fn bend_free_reading(
+    fitted: Option<(f64, f64)>,
+    detrended: Option<(f64, f64)>,
+) -> Option<(f64, f64)> {
+    match (fitted, detrended) {
+        (Some(f), Some(d)) => Some(if d.0 < f.0 { d } else { f }),
+        (f, d) => f.or(d),
+    }
 }
 
 /// The vertices of `v`'s two-ring (its neighbours and theirs), without `v`, into `out`.

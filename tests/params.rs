@@ -1314,6 +1314,60 @@ fn the_height_noise_moves_to_the_fit_only_where_the_umbrella_reads_more() {
         Some((0.2 * params::BEND_SHARE_NONE - 1e-9, 0.25)),
     );
     assert!((a - 0.2).abs() < 1e-6, "{a}");
+    // Of the fit's and the detrended offsets' readings, the lower median is the one moved to.
+    let bend_free = params::bend_free_reading;
+    assert_eq!(bend_free(None, None), None);
+    assert_eq!(bend_free(Some((0.1, 0.2)), None), Some((0.1, 0.2)));
+    assert_eq!(bend_free(None, Some((0.1, 0.2))), Some((0.1, 0.2)));
+    assert_eq!(
+        bend_free(Some((0.1, 0.2)), Some((0.05, 0.3))),
+        Some((0.05, 0.3))
+    );
+    assert_eq!(
+        bend_free(Some((0.05, 0.2)), Some((0.1, 0.1))),
+        Some((0.05, 0.2))
+    );
+}
+
+#[test]
+fn a_coarse_noisy_torus_reads_its_noise_past_the_bend_and_comes_out_better_than_its_input() {
+    // 180 faces, six edges around the tube: each edge turns the surface by 36°, the umbrella
+    // offset read the bend as four times the noise and a quadric over the two-ring reads more
+    // still, so α smoothed the tube into facets (13.0° from an input at 10.7°). The detrended
+    // offsets read the noise, and α follows them.
+    let clean = generate::torus(15, 6, 0.4);
+    for seed in [11, 12, 13] {
+        let input = noisy(&clean, 0.1, NoiseMode::Normal, seed);
+        let e = estimate(&input);
+        let detrended = e.detrended_height_noise.expect("detrended").0;
+        eprintln!(
+            "coarse torus seed {seed}: umbrella {:.3}, fitted {:.3}, detrended {detrended:.3}, α reads {:.3}",
+            e.umbrella_height_noise.0,
+            e.fitted_height_noise.map_or(f64::NAN, |f| f.0),
+            e.alpha_height_noise.0
+        );
+        assert!(detrended < 0.5 * e.umbrella_height_noise.0, "{e:?}");
+        assert_eq!(e.alpha_height_noise.0, detrended);
+        // The shape's classification keeps the umbrella's reading.
+        assert!(e.height_noise.0 > 2.0 * detrended, "{e:?}");
+        let before = msae_deg_of(&input, &clean);
+        let problem = Problem::new(&input, "coarse torus").expect("problem");
+        let after = msae_deg(run_default(&problem), &input, &clean);
+        eprintln!("coarse torus seed {seed}: {before:.2}° -> {after:.2}°");
+        assert!(
+            after < 0.8 * before,
+            "seed {seed}: {before:.2}° -> {after:.2}°"
+        );
+    }
+    // On a fine noisy surface the detrended reading is the higher, and α reads as before.
+    for (mesh, sigma) in [(generate::sphere(24), 0.1), (generate::cube(16), 0.3)] {
+        let e = estimate(&noisy(&mesh, sigma, NoiseMode::Normal, 22));
+        assert!(
+            e.detrended_height_noise.expect("detrended").0 > 0.9 * e.umbrella_height_noise.0,
+            "σ = {sigma}: {e:?}"
+        );
+        assert_eq!(e.alpha_height_noise, e.height_noise);
+    }
 }
 
 #[test]
