@@ -426,6 +426,10 @@ pub struct DenoiseReport {
     /// [`crate::params::PlaneReading::read_share`] of the same output: the share of its area
     /// off the crease bands, which the planes were read on.
     pub plane_read_share: Option<f64>,
+    /// Whether all passes were run again at [`crate::params::DENSE_IMPULSE_FACTOR`] of α and r
+    /// (those above): a smooth input read spiky whose output put back too many single
+    /// vertices for the unmoved ones to be kept.
+    pub dense_impulse_restart: bool,
     /// Whether the first pass was run again with planar parameters (α and r above are those).
     pub planar_restart: bool,
     /// Whether the first pass was run again with [`crate::params::curved_parameters`] (or
@@ -816,21 +820,16 @@ pub fn run(
     }
     // Refinement passes (not in the paper): the previous output is the new input, α grows.
     report.output_passes = opts_out.passes;
-    for pass in 1..opts_out.passes {
-        // The previous pass's normals are not needed any more: free them before this pass.
-        drop(std::mem::take(&mut normals));
-        let refined = problem.refined(positions);
-        let alpha_k = alpha * REFINE_ALPHA_FACTOR.powi(pass as i32);
-        (normals, positions) = run_pass(
-            &refined,
-            alpha_k,
-            r,
-            &opts_out,
-            device,
-            progress,
-            &mut report,
-        )?;
-    }
+    (normals, positions) = refine(
+        problem,
+        (normals, positions),
+        alpha,
+        r,
+        &opts_out,
+        device,
+        progress,
+        &mut report,
+    )?;
     report.n_folded_input = problem.n_folded_input;
     // Two-phase impulse removal: the vertices the noise did not move keep their input
     // positions (not with Sun et al.'s update as published), and the moved ones are fitted to
@@ -880,6 +879,33 @@ pub fn run(
                 &mut positions,
                 &check.unmoved,
             ));
+        } else if opts.alpha.is_none()
+            && opts.r.is_none()
+            && problem.estimate.flatness < 0.5
+            && !problem.estimate.impulsive
+        {
+            // The output put back many single vertices the candidates had left: many more
+            // vertices moved than stand alone, too many to keep the rest. On a smooth shape
+            // α, read from x, took the noise for sparse jumps: all passes run again with α
+            // and r at `DENSE_IMPULSE_FACTOR` of theirs.
+            let f = crate::params::DENSE_IMPULSE_FACTOR;
+            (alpha, r) = (alpha * f, r * f);
+            // The discarded run's convergence says nothing about the output.
+            report.converged = true;
+            let first = run_pass(problem, alpha, r, &opts_out, device, progress, &mut report)?;
+            (normals, positions) = refine(
+                problem,
+                first,
+                alpha,
+                r,
+                &opts_out,
+                device,
+                progress,
+                &mut report,
+            )?;
+            report.dense_impulse_restart = true;
+            report.alpha = alpha;
+            report.r = r;
         }
     }
     if positions.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
@@ -905,6 +931,31 @@ pub fn run(
         normals,
         report,
     })
+}
+
+/// The refinement passes after the first (not in the paper): each takes the previous output
+/// for its input, α grown by [`REFINE_ALPHA_FACTOR`] per pass; `first` is the first pass's
+/// normals and positions.
+#[allow(clippy::too_many_arguments)]
+fn refine(
+    problem: &Problem,
+    first: (Vec<V3>, Vec<V3>),
+    alpha: f64,
+    r: f64,
+    opts: &DenoiseOptions,
+    device: Option<&crate::gpu::GpuContext>,
+    progress: &mut dyn FnMut(usize),
+    report: &mut DenoiseReport,
+) -> Result<(Vec<V3>, Vec<V3>)> {
+    let (mut normals, mut positions) = first;
+    for pass in 1..opts.passes {
+        // The previous pass's normals are not needed any more: free them before this pass.
+        drop(std::mem::take(&mut normals));
+        let refined = problem.refined(positions);
+        let alpha_k = alpha * REFINE_ALPHA_FACTOR.powi(pass as i32);
+        (normals, positions) = run_pass(&refined, alpha_k, r, opts, device, progress, report)?;
+    }
+    Ok((normals, positions))
 }
 
 /// A restart to try: its α and r, which restart it is, and the first output's positions

@@ -347,6 +347,13 @@ pub fn missed_spikes(
 /// whole edge 4.43 / 2.50 / 2.46°.
 pub const REFIT_ITERATIONS: usize = 20;
 
+/// The dense impulse restart's factor on α and r ([`crate::denoise::DenoiseReport::dense_impulse_restart`]):
+/// with 30% of the vertices moved by σ = 0.5, bunny gave 6.92° at the default α and r,
+/// 6.14° at half of both (oracle 6.11° at a sixth), igea 4.89° → 4.20° (a quarter: 4.46°);
+/// α alone at a third made 6.9k–19k-face bumpy spheres 10–35% worse, both at half 2–5%
+/// better.
+pub const DENSE_IMPULSE_FACTOR: f64 = 0.5;
+
 /// Under impulsive noise on a detailed smooth shape, a vertex whose umbrella offset is over
 /// this many times the median is taken for a moved one; the others keep their input
 /// positions in the output ([`impulse_candidates`]). Measured on bunny (5% and 10% of the

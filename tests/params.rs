@@ -1449,12 +1449,21 @@ fn single_vertices_off_a_bumpy_surface_read_as_plain_are_kept_where_they_were() 
         "{:?}",
         default.report
     );
+    // So the noise is dense, and all passes ran again at half of α and r: better than at
+    // the α and r it would have kept.
+    let r = &default.report;
+    assert!(r.dense_impulse_restart, "{r:?}");
+    let f = params::DENSE_IMPULSE_FACTOR;
+    let (alpha, r_dense) = (r.alpha, r.r);
     let before = msae_deg_of(&input, &clean);
     let after = msae_deg(default, &input, &clean);
+    let undense = msae_deg(run_at(&problem, alpha / f, r_dense / f), &input, &clean);
     eprintln!(
-        "bumpy sphere, 30% moved: input {before:.3}°, output {after:.3}° (missed {missed:.4})"
+        "bumpy sphere, 30% moved: input {before:.3}°, output {after:.3}° (missed {missed:.4}), \
+         at twice α and r {undense:.3}°"
     );
     assert!(after < 0.7 * before, "{before:.3}° -> {after:.3}°");
+    assert!(after < 0.98 * undense, "{after:.3}° against {undense:.3}°");
 
     // Gaussian noise, even below the bumps' scale, has no spikes.
     for (sigma, mode) in [(0.05, NoiseMode::Normal), (0.2, NoiseMode::Isotropic)] {
