@@ -890,8 +890,11 @@ pub fn run(
             // and r at `DENSE_IMPULSE_FACTOR` of theirs.
             let f = crate::params::DENSE_IMPULSE_FACTOR;
             (alpha, r) = (alpha * f, r * f);
-            // The discarded run's convergence says nothing about the output.
+            // The discarded run's convergence says nothing about the output, and its normals
+            // and positions are not needed any more: freed before the run.
             report.converged = true;
+            drop(std::mem::take(&mut normals));
+            drop(std::mem::take(&mut positions));
             let first = run_pass(problem, alpha, r, &opts_out, device, progress, &mut report)?;
             (normals, positions) = refine(
                 problem,
