@@ -95,6 +95,12 @@ pub struct DenoiseOptions {
     /// restart) or noise with a strong tangential part gets one more
     /// ([`crate::params::PLANAR_EXTRA_PASSES`], [`crate::params::TANGENTIAL_EXTRA_PASSES`]).
     pub passes: usize,
+    /// Check the estimated α and r against their neighbours by a hold-out of the input's
+    /// vertices, and take a neighbour that predicts them clearly better ([`crate::holdout`];
+    /// not in the paper). Runs with α and r both estimated, under Gaussian noise, on meshes
+    /// of [`crate::holdout::HOLDOUT_MIN_VERTICES`] to [`crate::holdout::HOLDOUT_MAX_FACES`]
+    /// faces, where it costs nine more runs. On by default.
+    pub holdout: bool,
 }
 
 impl Default for DenoiseOptions {
@@ -114,6 +120,7 @@ impl Default for DenoiseOptions {
             repair_folds: true,
             trust_faces: true,
             passes: PASSES,
+            holdout: true,
         }
     }
 }
@@ -522,6 +529,10 @@ pub struct DenoiseReport {
     /// The parts denoised apart ([`crate::parts`]), in the order of their first faces; empty
     /// when the whole mesh was one problem.
     pub parts: Vec<crate::parts::PartSummary>,
+    /// The hold-out check of the estimated α and r, where it ran ([`crate::holdout`]); where
+    /// it took another candidate than the rule's, α and r above are that candidate's and the
+    /// counts and times are of its run.
+    pub holdout: Option<crate::holdout::Selection>,
 }
 
 /// The result of a run: the denoised positions (input frame), the filtered normals and the
@@ -564,7 +575,63 @@ pub fn denoise(mesh: &Mesh, opts: &DenoiseOptions) -> Result<Mesh> {
 
 /// Runs the method on a prepared problem. `gpu` is the device to use for the GPU backend
 /// (one is opened when `None`); `progress(k)` is called after each ALM iteration.
+///
+/// With α and r both estimated, the rule's run is followed by the hold-out check
+/// ([`crate::holdout`]) where it applies; where it takes another candidate, the method runs
+/// again with that α and r (as if given), and [`DenoiseReport::holdout`] says so.
 pub fn run(
+    problem: &Problem,
+    opts: &DenoiseOptions,
+    gpu: Option<&crate::gpu::GpuContext>,
+    progress: &mut dyn FnMut(usize),
+) -> Result<Denoised> {
+    let Some(mode) = crate::holdout::applies(problem, opts) else {
+        return run_rule(problem, opts, gpu, progress);
+    };
+    // One device for the rule's run, the candidates' and the rerun.
+    let owned = match (gpu, opts.backend) {
+        (None, Backend::Gpu) => Some(crate::gpu::GpuContext::new()?),
+        (None, Backend::Auto) => crate::gpu::GpuContext::new().ok(),
+        _ => None,
+    };
+    let gpu = gpu.or(owned.as_ref());
+    let rule = run_rule(problem, opts, gpu, progress)?;
+    let candidate_run = |p: &Problem, o: &DenoiseOptions| -> Result<Vec<V3>> {
+        Ok(run_rule(p, o, gpu, &mut |_| {})?.positions)
+    };
+    let Some(selection) = crate::holdout::select(
+        problem,
+        opts,
+        rule.report.alpha,
+        rule.report.r,
+        mode,
+        &candidate_run,
+    )?
+    else {
+        return Ok(rule);
+    };
+    if selection.chosen == 0 {
+        let mut rule = rule;
+        rule.report.holdout = Some(selection);
+        return Ok(rule);
+    }
+    let c = selection.candidates[selection.chosen];
+    let chosen = DenoiseOptions {
+        alpha: Some(c.alpha),
+        r: Some(c.r),
+        ..opts.clone()
+    };
+    drop(rule);
+    let mut out = run_rule(problem, &chosen, gpu, progress)?;
+    out.report.alpha_estimated = true;
+    out.report.r_estimated = true;
+    out.report.holdout = Some(selection);
+    Ok(out)
+}
+
+/// [`run`] without the hold-out check: the rule's α and r (after its restarts) or the
+/// options'.
+fn run_rule(
     problem: &Problem,
     opts: &DenoiseOptions,
     gpu: Option<&crate::gpu::GpuContext>,

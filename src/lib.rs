@@ -29,6 +29,7 @@ pub mod error;
 pub mod filter;
 pub mod generate;
 pub mod gpu;
+pub mod holdout;
 pub mod mesh;
 pub mod metrics;
 pub mod noise;

@@ -265,7 +265,7 @@ impl Rng {
     }
 
     /// Uniform integer in [0, n), n > 0, without modulo bias (rejection).
-    fn below(&mut self, n: u64) -> u64 {
+    pub(crate) fn below(&mut self, n: u64) -> u64 {
         let zone = u64::MAX - (u64::MAX % n);
         loop {
             let x = self.next_u64();

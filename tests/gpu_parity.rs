@@ -196,9 +196,11 @@ fn parity_planar_restart() {
     )
     .unwrap();
     let problem = Problem::new(&noisy, "cube").unwrap();
+    // The rule's restart is what is compared: no hold-out check after it.
     let opts = |backend| DenoiseOptions {
         backend,
         repair_folds: false,
+        holdout: false,
         ..DenoiseOptions::default()
     };
     let cpu = run(&problem, &opts(Backend::Cpu), None, &mut |_| {}).unwrap();

@@ -64,6 +64,12 @@ pub struct MethodArgs {
     /// one more. Not in the paper; 1 is the paper's single pass. See README "Parameters".
     #[arg(long, default_value_t = tvdenoise::denoise::PASSES)]
     pub passes: usize,
+    /// Skip the hold-out check of the estimated alpha and r: by default, under Gaussian noise
+    /// on meshes of 800 vertices to 150k faces, nine neighbours of the rule's alpha and r are
+    /// scored by how well they predict vertices held out of the input, and one that predicts
+    /// them clearly better is taken (nine more runs). See README "Parameters".
+    #[arg(long = "no-holdout")]
+    pub no_holdout: bool,
 }
 
 impl MethodArgs {
@@ -82,6 +88,7 @@ impl MethodArgs {
             repair_folds: !self.no_fold_repair,
             trust_faces: !self.plain_vertex_update,
             passes: self.passes,
+            holdout: !self.no_holdout,
             ..DenoiseOptions::default()
         }
     }
@@ -358,6 +365,29 @@ fn print_summary(s: &Summary) {
             e.tangential_ratio(),
             tvdenoise::params::TANGENTIAL_NOISE_RATIO,
             r.output_passes
+        );
+    }
+    if let Some(h) = &r.holdout {
+        let rule = h.candidates[0];
+        let c = h.candidates[h.chosen];
+        println!(
+            "hold-out check: {} vertices held out with noise {:.3} of the edge length, {} candidates in {:.2} s: {}",
+            h.held_out,
+            h.sigma,
+            h.candidates.len(),
+            h.seconds,
+            if h.chosen == 0 {
+                "the rule's alpha and r kept".to_string()
+            } else {
+                format!(
+                    "alpha = {:.4}, r = {:.4} taken over the rule's {:.4}, {:.4} (score {:.3} of the rule's)",
+                    c.alpha,
+                    c.r,
+                    rule.alpha,
+                    rule.r,
+                    c.score / rule.score
+                )
+            }
         );
     }
     if !r.parts.is_empty() {

@@ -1,0 +1,153 @@
+//! The hold-out check of the estimated α and r (`src/holdout.rs`): where it runs, that it
+//! leaves the rule's output alone where the rule is near the oracle, and that where it takes
+//! another candidate the output is better.
+
+use tvdenoise::denoise::{run, DenoiseOptions, Denoised, Problem};
+use tvdenoise::holdout::{Mode, HOLDOUT_MIN_VERTICES};
+use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
+use tvdenoise::{generate, Mesh};
+
+fn noisy(mesh: &Mesh, sigma: f64, mode: NoiseMode, fraction: f64, seed: u64) -> Mesh {
+    add_noise(
+        mesh,
+        &NoiseOptions {
+            sigma,
+            mode,
+            fraction,
+            seed,
+        },
+    )
+    .expect("noise")
+}
+
+fn denoise(problem: &Problem, holdout: bool) -> Denoised {
+    let opts = DenoiseOptions {
+        holdout,
+        ..DenoiseOptions::default()
+    };
+    run(problem, &opts, None, &mut |_| {}).expect("denoise")
+}
+
+fn msae_deg(d: Denoised, input: &Mesh, clean: &Mesh) -> f64 {
+    let m = d.into_mesh(input);
+    let a = tvdenoise::metrics::face_normal_angles(&m, clean).expect("angles");
+    a.iter().sum::<f64>() / a.len() as f64
+}
+
+#[test]
+fn on_fandisk_the_check_keeps_the_rules_output_bit_for_bit() {
+    // The rule is within 2% of the oracle on both (README "Default against the oracle").
+    // Under impulsive noise a shape of planes is not checked at all.
+    for (file, mode) in [
+        ("noisy/fandisk_normal_s0.2.obj", Some(Mode::Gaussian)),
+        ("noisy/fandisk_impulsive_p0.1_s0.5.obj", None),
+    ] {
+        let Some(path) = tvdenoise::testdata::shared_data("holdout on fandisk", file) else {
+            return;
+        };
+        let mesh = tvdenoise::mesh::io::read_mesh(&path).expect("read");
+        let problem = Problem::new(&mesh, file).expect("prepare");
+        let checked = denoise(&problem, true);
+        let h = checked.report.holdout.clone();
+        assert_eq!(h.as_ref().map(|h| h.mode), mode, "{file}");
+        if let Some(h) = h {
+            assert_eq!(h.chosen, 0, "{file}: {h:?}");
+            assert!(h.held_out > 0 && h.candidates.len() > 1);
+        }
+        let rule = denoise(&problem, false);
+        assert!(rule.report.holdout.is_none());
+        assert_eq!(checked.positions, rule.positions, "{file}");
+    }
+}
+
+#[test]
+fn a_bumpy_sphere_with_a_few_vertices_moved_gets_a_lighter_alpha_and_comes_out_better() {
+    // 12k faces, 5% of the vertices moved by σ = 0.5: the rule reads the input spiky and
+    // keeps the unmoved vertices, but smooths the moved ones too little (1.99°, input 3.57°).
+    let clean = generate::bumpy_sphere(32, 0.03, 12.0);
+    let input = noisy(&clean, 0.5, NoiseMode::Impulsive, 0.05, 37);
+    let problem = Problem::new(&input, "bumpy sphere").expect("prepare");
+    let rule = denoise(&problem, false);
+    let checked = denoise(&problem, true);
+    let h = checked.report.holdout.clone().expect("the check ran");
+    assert_eq!(h.mode, Mode::Impulsive);
+    assert_ne!(h.chosen, 0, "{h:?}");
+    let taken = h.candidates[h.chosen];
+    assert!(taken.alpha < h.candidates[0].alpha, "{h:?}");
+    assert_eq!(
+        (checked.report.alpha, checked.report.r),
+        (taken.alpha, taken.r)
+    );
+    let (a, b) = (
+        msae_deg(rule, &input, &clean),
+        msae_deg(checked, &input, &clean),
+    );
+    eprintln!("bumpy sphere, 5% moved: rule {a:.3}°, checked {b:.3}°");
+    assert!(b < 0.7 * a, "checked {b:.3}° against the rule's {a:.3}°");
+}
+
+#[test]
+fn a_thin_torus_under_isotropic_noise_gets_heavier_smoothing_and_comes_out_better() {
+    // 2.9k faces, tube 0.25, σ = 0.3 isotropic: the rule's α reads the noise too light.
+    let clean = generate::torus(60, 24, 0.25);
+    let input = noisy(&clean, 0.3, NoiseMode::Isotropic, 1.0, 37);
+    let problem = Problem::new(&input, "torus").expect("prepare");
+    let rule = denoise(&problem, false);
+    let checked = denoise(&problem, true);
+    let h = checked.report.holdout.clone().expect("the check ran");
+    assert_eq!(h.mode, Mode::Gaussian);
+    assert_ne!(h.chosen, 0, "{h:?}");
+    // The fresh noise has the level the input reads (σ = 0.3, read within a fifth).
+    assert!((h.sigma - 0.3).abs() < 0.06, "{h:?}");
+    let (a, b) = (
+        msae_deg(rule, &input, &clean),
+        msae_deg(checked, &input, &clean),
+    );
+    eprintln!("torus, σ = 0.3 isotropic: rule {a:.3}°, checked {b:.3}°");
+    assert!(b < 0.9 * a, "checked {b:.3}° against the rule's {a:.3}°");
+}
+
+#[test]
+fn the_check_runs_only_with_both_parameters_estimated_on_meshes_it_can_read() {
+    let clean = generate::sphere(16);
+    let input = noisy(&clean, 0.2, NoiseMode::Normal, 1.0, 1);
+    let problem = Problem::new(&input, "sphere").expect("prepare");
+    let opts = DenoiseOptions::default();
+    // 1.5k vertices: checked under Gaussian noise.
+    assert!(input.positions.len() >= HOLDOUT_MIN_VERTICES);
+    assert_eq!(
+        tvdenoise::holdout::applies(&problem, &opts),
+        Some(Mode::Gaussian)
+    );
+    for given in [
+        DenoiseOptions {
+            alpha: Some(100.0),
+            ..opts.clone()
+        },
+        DenoiseOptions {
+            r: Some(0.1),
+            ..opts.clone()
+        },
+        DenoiseOptions {
+            holdout: false,
+            ..opts.clone()
+        },
+    ] {
+        assert_eq!(tvdenoise::holdout::applies(&problem, &given), None);
+        let out = run(&problem, &given, None, &mut |_| {}).expect("denoise");
+        assert!(out.report.holdout.is_none());
+    }
+    // Too few vertices to hold out.
+    let small = noisy(&generate::sphere(6), 0.2, NoiseMode::Normal, 1.0, 1);
+    let problem = Problem::new(&small, "small sphere").expect("prepare");
+    assert!(small.positions.len() < HOLDOUT_MIN_VERTICES);
+    assert_eq!(tvdenoise::holdout::applies(&problem, &opts), None);
+    // A shape of planes under impulsive noise: the impulses would be put back on the planes
+    // only, which says nothing of the creases.
+    let cube = generate::cube(24);
+    let input = noisy(&cube, 0.5, NoiseMode::Impulsive, 0.1, 2);
+    let problem = Problem::new(&input, "cube").expect("prepare");
+    assert!(problem.estimate.impulsive || problem.estimate.spiky);
+    assert!(problem.estimate.flatness >= 0.5);
+    assert_eq!(tvdenoise::holdout::applies(&problem, &opts), None);
+}
