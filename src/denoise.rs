@@ -621,8 +621,18 @@ pub fn run(
         r: Some(c.r),
         ..opts.clone()
     };
-    drop(rule);
     let mut out = run_rule(problem, &chosen, gpu, progress)?;
+    // The candidate was scored on the held-out mesh; on the input its output may put back so
+    // many single vertices that the unmoved ones the rule's output kept are not kept any
+    // more. Then it is not the run it was scored as, and the rule's output stays.
+    if rule.report.impulse_kept.is_some() && out.report.impulse_kept.is_none() {
+        let mut rule = rule;
+        let mut selection = selection;
+        selection.refused = true;
+        rule.report.holdout = Some(selection);
+        return Ok(rule);
+    }
+    drop(rule);
     out.report.alpha_estimated = true;
     out.report.r_estimated = true;
     out.report.holdout = Some(selection);

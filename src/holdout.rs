@@ -417,8 +417,14 @@ pub struct Selection {
     pub held_out: usize,
     /// The mode's grid at the rule's α and r, with their scores; the first is the rule's.
     pub candidates: Vec<Candidate>,
-    /// The candidate taken (0: the rule's).
+    /// The candidate the scores chose (0: the rule's).
     pub chosen: usize,
+    /// Whether the chosen candidate's run on the input was refused, and the rule's output
+    /// kept: it did not keep the unmoved vertices the rule's output kept (its output put back
+    /// too many single vertices, [`crate::params::MissedSpikes::keep`]), so it was not the
+    /// run the hold-out scored. (A bumpy sphere of 12k faces with 10% moved: 4.91° kept,
+    /// 10.15° at the quarter r chosen, from an input at 7.03°.)
+    pub refused: bool,
     /// Seconds the candidates' runs took.
     pub seconds: f64,
 }
@@ -554,6 +560,7 @@ pub fn select(
         held_out: held.vertices.len(),
         candidates,
         chosen,
+        refused: false,
         seconds: start.elapsed().as_secs_f64(),
     }))
 }

@@ -65,9 +65,11 @@ fn parity(name: &str) {
     // The fold repair after the vertex update is the same CPU code for both backends, but
     // its yes/no decisions per face amplify f32 rounding on the few unstable faces, so the
     // backends are compared on what they compute themselves: the filter and the update.
+    // The method's parity: the hold-out check (nine more runs each) is left out.
     let base = DenoiseOptions {
         solver: SolverKind::Cg,
         repair_folds: false,
+        holdout: false,
         ..DenoiseOptions::default()
     };
     let cpu_opts = DenoiseOptions {
@@ -253,6 +255,7 @@ fn parity_parts() {
     .unwrap();
     let opts = |backend| DenoiseOptions {
         backend,
+        holdout: false,
         ..DenoiseOptions::default()
     };
     let prepared = Prepared::new(&noisy, "sphere and cube", &opts(Backend::Cpu)).unwrap();

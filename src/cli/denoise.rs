@@ -378,6 +378,11 @@ fn print_summary(s: &Summary) {
             h.seconds,
             if h.chosen == 0 {
                 "the rule's alpha and r kept".to_string()
+            } else if h.refused {
+                format!(
+                    "alpha = {:.4}, r = {:.4} scored best, but its run on the input did not keep the unmoved vertices the rule's kept: the rule's output kept",
+                    c.alpha, c.r
+                )
             } else {
                 format!(
                     "alpha = {:.4}, r = {:.4} taken over the rule's {:.4}, {:.4} (score {:.3} of the rule's)",
@@ -449,8 +454,11 @@ fn print_summary(s: &Summary) {
             g.vertex_readbacks
         );
     }
+    let holdout = r.holdout.as_ref().map_or(String::new(), |h| {
+        format!(", hold-out check {:.3} s", h.seconds)
+    });
     println!(
-        "time: read {:.3} s, prepare {:.3} s, setup {:.3} s, filter {:.3} s, vertex update ({} iterations) {:.3} s, write {:.3} s, total {:.3} s",
+        "time: read {:.3} s, prepare {:.3} s, setup {:.3} s, filter {:.3} s, vertex update ({} iterations) {:.3} s{holdout}, write {:.3} s, total {:.3} s",
         s.read_seconds, r.prepare_seconds, r.setup_seconds, r.filter_seconds, r.vertex_iterations, r.vertex_seconds, s.write_seconds, s.total_seconds
     );
     if let Some(p) = s.peak_memory_bytes {

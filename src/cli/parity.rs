@@ -84,6 +84,8 @@ pub fn run(args: Args) -> Result<()> {
         max_iterations: args.max_iters,
         vertex_iterations: args.vertex_iters,
         solver: SolverKind::Cg,
+        // The method's parity, not the parameter check's.
+        holdout: false,
         ..DenoiseOptions::default()
     };
     opts.validate()?;
