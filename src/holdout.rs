@@ -66,9 +66,11 @@ pub const HOLDOUT_GRID: [(f64, f64); 9] = [
 ];
 
 /// Another candidate replaces the rule's only where its score is under `1 −` this times the
-/// rule's. On the 18 inputs of `../shared/data` under Gaussian noise, where the rule is within
-/// 6% of the oracle, the best other candidate scored 0.98–1.0× the rule's (and was up to 29%
-/// worse in MSAE); on the 16 inputs outside, the candidates taken scored 0.75–0.95×.
+/// rule's. On the 12 inputs of fandisk and bunny under Gaussian noise in `../shared/data`,
+/// where the rule is within 5% of the oracle, the best other candidate scored 0.973–1.033×
+/// the rule's (at 0.973, bunny isotropic σ = 0.3; in a prototype with other draws, one at
+/// 0.999 was 29% worse in MSAE); on the 20 Gaussian inputs outside, the 13 candidates taken
+/// scored 0.855–0.943×.
 pub const HOLDOUT_MARGIN: f64 = 0.05;
 
 /// Meshes with fewer vertices are not checked: too few held out to tell the candidates apart.
@@ -107,9 +109,10 @@ pub const IMPULSE_GRID: [(f64, f64); 8] = [
 
 /// A candidate replaces the rule's only where the held-out vertices' paired differences put
 /// it below the rule's by this many standard errors too (the impulses' scores are heavy-tailed:
-/// on a 5.8k-face cow with 5% moved a candidate scored 0.90× the rule's at 0.46 standard
-/// errors, and was 12% worse in MSAE; the candidates taken on bone, airplane and bunny10k
-/// were 2.6–3.9 below).
+/// in a prototype on a 5.8k-face cow with 5% moved a candidate scored 0.90× the rule's at
+/// 0.46 standard errors, and was 12% worse in MSAE). The candidates taken on the inputs
+/// outside stood 2.4–7.2 standard errors below under Gaussian noise, 4.6–32.6 under
+/// impulsive noise.
 pub const HOLDOUT_T: f64 = 2.0;
 
 /// Meshes with more faces are not checked: the candidates' runs cost nine times the
@@ -314,13 +317,21 @@ pub fn hold_out(
     )
 }
 
-/// Holds out vertices of `positions` for impulsive noise: the vertices whose umbrella offset
-/// ([`crate::params::umbrella_offsets`] over the `areas` and the neighbour-averaged
-/// `normals`) is over [`crate::params::IMPULSE_CANDIDATE_FACTOR`] times the median read as
-/// moved; up to one in [`IMPULSE_HOLDOUT_SHARE`] of the others, none of them neighbours nor
-/// beside a moved one, is moved along its normal by its mean edge length times the moved
-/// ones' root mean square offset times a standard normal deviate. Returns that level too;
-/// `None` where no vertex reads moved.
+/// Holds out vertices of `positions` for impulsive noise: the vertices whose detrended
+/// umbrella offset ([`crate::params::umbrella_offsets`] over the `areas` and the
+/// neighbour-averaged `normals`, less its ring's median: [`crate::params::detrended`], which
+/// takes away the bend and the bumps) is over [`crate::params::IMPULSE_CANDIDATE_FACTOR`]
+/// times the median read as moved; up to one in [`IMPULSE_HOLDOUT_SHARE`] of the others, none
+/// of them neighbours nor beside a moved one, is moved along its normal, up or down at random,
+/// by its mean edge length times the moved ones' root mean square offset. Returns that level
+/// too; `None` where no vertex reads moved.
+///
+/// The impulses are all of one size: drawn from a Gaussian, most were too small to tell the
+/// candidates apart, and the scores' paired differences stood 1.8–2.3 standard errors off
+/// where one size put them 2.0–4.9 off (airplane, bunny10k). Read on the detrended offsets,
+/// a bumpy surface's vertices on bumps are not taken for moved ones, and more of them get
+/// impulses (bone with 10% moved: 1.27° → 1.09°; a jittered sphere with 10% moved kept the
+/// rule's 0.56° where the plain offsets took a candidate at 0.67°).
 pub fn hold_out_impulses(
     topology: &crate::topology::Topology,
     faces: &[[u32; 3]],
@@ -331,8 +342,10 @@ pub fn hold_out_impulses(
 ) -> Option<(HeldOut, f64)> {
     let smooth =
         crate::params::smooth_normals(topology, areas, normals, crate::params::FEATURE_PASSES);
-    let offsets = crate::params::umbrella_offsets(topology, positions, faces, areas, &smooth);
+    let umbrella = crate::params::umbrella_offsets(topology, positions, faces, areas, &smooth);
     drop(smooth);
+    let offsets = crate::params::detrended(topology, faces, &umbrella);
+    drop(umbrella);
     let mut magnitudes: Vec<f64> = offsets.iter().flatten().map(|o| o.abs()).collect();
     if magnitudes.is_empty() {
         return None;

@@ -22,6 +22,10 @@
 //! A mesh of several separate parts is denoised part by part when α and r are left to the
 //! rule, each part with the parameters read on it alone ([`parts`]).
 //!
+//! With α and r left to the rule, its choice is then tested against neighbours on a grid by
+//! how well each predicts vertices held out of the input, and a clearly better one is taken
+//! ([`holdout`]; not in the paper, `holdout: false` turns it off).
+//!
 //! The CPU path (f64) is the reference; [`gpu`] runs the same iteration in WGSL compute
 //! shaders through `wgpu`.
 pub mod denoise;
