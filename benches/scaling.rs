@@ -224,6 +224,8 @@ fn child_main(pairs: &[(String, String)]) -> ExitCode {
         None
     };
     let device_seconds = t.elapsed().as_secs_f64();
+    // The method's scaling: the hold-out check (nine more runs up to 150k faces, README
+    // "The hold-out check") is left out, so that every size times the same work.
     let opts = DenoiseOptions {
         solver,
         backend: if ctx.is_some() {
@@ -231,6 +233,7 @@ fn child_main(pairs: &[(String, String)]) -> ExitCode {
         } else {
             Backend::Cpu
         },
+        holdout: false,
         ..DenoiseOptions::default()
     };
     let out = match run(&problem, &opts, ctx.as_ref(), &mut |_| {}) {
