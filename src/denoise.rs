@@ -621,17 +621,23 @@ pub fn run(
         r: Some(c.r),
         ..opts.clone()
     };
-    let mut out = run_rule(problem, &chosen, gpu, progress)?;
     // The candidate was scored on the held-out mesh; on the input its output may put back so
     // many single vertices that the unmoved ones the rule's output kept are not kept any
-    // more. Then it is not the run it was scored as, and the rule's output stays.
-    if rule.report.impulse_kept.is_some() && out.report.impulse_kept.is_none() {
-        let mut rule = rule;
-        let mut selection = selection;
-        selection.refused = true;
-        rule.report.holdout = Some(selection);
-        return Ok(rule);
-    }
+    // more. Then it is not the run it was scored as, and the rule's output stays (as it does
+    // where the candidate's run fails).
+    let rerun = run_rule(problem, &chosen, gpu, progress);
+    let lost_keep =
+        |o: &Denoised| rule.report.impulse_kept.is_some() && o.report.impulse_kept.is_none();
+    let mut out = match rerun {
+        Ok(o) if !lost_keep(&o) => o,
+        _ => {
+            let mut rule = rule;
+            let mut selection = selection;
+            selection.refused = true;
+            rule.report.holdout = Some(selection);
+            return Ok(rule);
+        }
+    };
     drop(rule);
     out.report.alpha_estimated = true;
     out.report.r_estimated = true;

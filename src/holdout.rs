@@ -435,7 +435,7 @@ pub struct Selection {
     /// Whether the chosen candidate's run on the input was refused, and the rule's output
     /// kept: it did not keep the unmoved vertices the rule's output kept (its output put back
     /// too many single vertices, [`crate::params::MissedSpikes::keep`]), so it was not the
-    /// run the hold-out scored. (A bumpy sphere of 12k faces with 10% moved: 4.91° kept,
+    /// run the hold-out scored; or it failed. (A bumpy sphere of 12k faces with 10% moved: 4.91° kept,
     /// 10.15° at the quarter r chosen, from an input at 7.03°.)
     pub refused: bool,
     /// Seconds the candidates' runs took.
@@ -529,7 +529,11 @@ pub fn select(
         return Ok(None);
     }
     let mesh = Mesh::new(held.positions, problem.faces.as_ref().clone());
-    let held_problem = Problem::with_fold_orientation(&mesh, "hold-out check", true)?;
+    // The check never fails a run the rule could make: where the held-out mesh cannot be
+    // prepared, there is no check.
+    let Ok(held_problem) = Problem::with_fold_orientation(&mesh, "hold-out check", true) else {
+        return Ok(None);
+    };
     drop(mesh);
     let evaluate = |&(fa, fr): &(f64, f64)| -> Option<Vec<f64>> {
         let o = DenoiseOptions {
