@@ -25,10 +25,10 @@
 //! Under impulsive noise (inputs read as impulsive or spiky, on smooth shapes:
 //! [`IMPULSE_HOLDOUT_MAX_FLATNESS`]) most vertices were never moved,
 //! and the check asks instead how well each candidate puts back vertices it is shown moved:
-//! one vertex in [`IMPULSE_HOLDOUT_SHARE`] of those that read unmoved (an umbrella offset
-//! under [`crate::params::IMPULSE_CANDIDATE_FACTOR`] times the median, and no neighbour
-//! over it) is moved along its normal by a fresh impulse of the size the moved ones read
-//! ([`hold_out_impulses`]), and each candidate of [`IMPULSE_GRID`] scores the mean squared
+//! one vertex in [`IMPULSE_HOLDOUT_SHARE`] of those that read unmoved (a detrended umbrella
+//! offset under [`crate::params::IMPULSE_CANDIDATE_FACTOR`] times the median, and no
+//! neighbour over it) is moved along its normal by a fresh impulse of the size the moved ones
+//! read ([`hold_out_impulses`]), and each candidate of [`IMPULSE_GRID`] scores the mean squared
 //! distance of those vertices' outputs from their input positions, which is their clean
 //! surface (bone, 3k faces, 5% of the vertices moved: 2.46° at the rule's α, 0.84° at the
 //! quarter the check took, oracle 0.60°).
@@ -49,9 +49,9 @@ use crate::operators::V3;
 pub const HOLDOUT_SHARE: usize = 8;
 
 /// The candidates, as factors on the rule's α and r; the first is the rule's own. Measured on
-/// 16 inputs from five meshes outside `../shared/data` (cow, bone, airplane and two bunnies
-/// of 3k–11k faces, σ = 0.1–0.3 along normals and isotropic): the oracle's α was 0.01–1.4×
-/// the rule's, its r 0.0005–1.2×, and every candidate of the grid but one was the best one
+/// 20 inputs from five meshes outside `../shared/data` (airplane, bone, cow and two bunnies
+/// of 3k–56k faces, σ = 0.1–0.3 along normals and isotropic): the oracle's α was 0.003–1.4×
+/// the rule's, its r from under 0.001× to 2×, and the check took 6 of the 8 other candidates
 /// somewhere.
 pub const HOLDOUT_GRID: [(f64, f64); 9] = [
     (1.0, 1.0),
@@ -85,17 +85,18 @@ pub const IMPULSE_HOLDOUT_MIN_VERTICES: usize = 1600;
 
 /// Under impulsive noise only smooth shapes are checked (flatness under this). On a shape of
 /// planes the vertices that read unmoved lie on the planes, away from the creases, and
-/// putting impulses back there tells nothing of what a candidate does to the creases: on 12
-/// generated CAD shapes with 10–30% moved (2.2k–9k faces) the check took another candidate
-/// on 8, and 6 of them were worse, up to 3.8× (a lens with 10% moved by a whole edge, 1.25° →
-/// 4.74°, at 4× α and t = −5.6); it mended a CAD airplane (3.11° → 1.65°) but that was one
-/// of 13.
+/// putting impulses back there tells nothing of what a candidate does to the creases. On the
+/// generated CAD shapes with 10–30% moved (2.2k–9k faces), with the moved vertices read on the
+/// plain offsets, the check took another candidate on 8 and 6 of them were worse, up to 3.8×
+/// (a lens with 10% moved by a whole edge, 1.25° → 4.74°, at 4× α and t = −5.6); read on the
+/// detrended ones, 4 of 8 were worse (a bullet with 10% moved by an edge, 0.46° → 4.05°). It
+/// mended the CAD airplane (3.11° → 1.65° with 5% moved, oracle 1.53°).
 pub const IMPULSE_HOLDOUT_MAX_FLATNESS: f64 = 0.5;
 
 /// The candidates under impulsive noise, as factors on the rule's α and r; the first is the
-/// rule's own. On the 20 impulsive inputs made from the five meshes outside (5–30% of the
-/// vertices moved), the oracle's α was 0.001–2.8× the rule's and its r 0.001–1.1×: the grid
-/// reaches up in α too (plain spheres with 10% moved by a whole edge: 4× α, 1.88° → 0.79°).
+/// rule's own. On the 18 impulsive inputs made from the five meshes outside and tuned (5–30%
+/// of the vertices moved), the oracle's α was 0.002–2.8× the rule's and its r from under
+/// 0.001× to 1.1×: the grid reaches up in α too (plain spheres with 10% moved by a whole edge: 4× α, 1.88° → 0.79°).
 pub const IMPULSE_GRID: [(f64, f64); 8] = [
     (1.0, 1.0),
     (4.0, 1.0),
