@@ -96,7 +96,8 @@ pub const IMPULSE_HOLDOUT_MAX_FLATNESS: f64 = 0.5;
 /// The candidates under impulsive noise, as factors on the rule's α and r; the first is the
 /// rule's own. On the 18 impulsive inputs made from the five meshes outside and tuned (5–30%
 /// of the vertices moved), the oracle's α was 0.002–2.8× the rule's and its r from under
-/// 0.001× to 1.1×: the grid reaches up in α too (plain spheres with 10% moved by a whole edge: 4× α, 1.88° → 0.79°).
+/// 0.001× to 1.1×: the grid reaches up in α too (a plain sphere with 10% moved by a whole
+/// edge: 4× α, 1.88° → 0.79°).
 pub const IMPULSE_GRID: [(f64, f64); 8] = [
     (1.0, 1.0),
     (4.0, 1.0),
