@@ -202,14 +202,7 @@ fn star(
     v: usize,
 ) -> Option<Star> {
     use crate::operators::{cross, norm, sub};
-    let mut ring: Vec<u32> = topology
-        .faces_of_vertex(v)
-        .iter()
-        .flat_map(|&f| faces[f as usize])
-        .filter(|&w| w as usize != v)
-        .collect();
-    ring.sort_unstable();
-    ring.dedup();
+    let ring = crate::params::ring(topology, faces, v);
     if ring.is_empty() {
         return None;
     }

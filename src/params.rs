@@ -764,7 +764,7 @@ pub fn height_noise_and_tail(offsets: &[Option<f64>]) -> ((f64, f64), f64) {
 pub const SPIKE_ISOLATION: f64 = 3.0;
 
 /// The distinct vertices that share a face with `v`.
-fn ring(topo: &Topology, faces: &[[u32; 3]], v: usize) -> Vec<u32> {
+pub(crate) fn ring(topo: &Topology, faces: &[[u32; 3]], v: usize) -> Vec<u32> {
     let mut r: Vec<u32> = topo
         .faces_of_vertex(v)
         .iter()
