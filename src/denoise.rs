@@ -97,9 +97,10 @@ pub struct DenoiseOptions {
     pub passes: usize,
     /// Check the estimated α and r against their neighbours by a hold-out of the input's
     /// vertices, and take a neighbour that predicts them clearly better ([`crate::holdout`];
-    /// not in the paper). Runs with α and r both estimated, under Gaussian noise, on meshes
-    /// of [`crate::holdout::HOLDOUT_MIN_VERTICES`] to [`crate::holdout::HOLDOUT_MAX_FACES`]
-    /// faces, where it costs nine more runs. On by default.
+    /// not in the paper). Runs with α and r both estimated, on meshes of
+    /// [`crate::holdout::HOLDOUT_MIN_VERTICES`] to [`crate::holdout::HOLDOUT_MAX_FACES`]
+    /// faces (under impulsive noise on smooth shapes only), where it costs eight or nine more
+    /// runs. On by default.
     pub holdout: bool,
 }
 

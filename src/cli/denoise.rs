@@ -64,10 +64,11 @@ pub struct MethodArgs {
     /// one more. Not in the paper; 1 is the paper's single pass. See README "Parameters".
     #[arg(long, default_value_t = tvdenoise::denoise::PASSES)]
     pub passes: usize,
-    /// Skip the hold-out check of the estimated alpha and r: by default, under Gaussian noise
-    /// on meshes of 800 vertices to 150k faces, nine neighbours of the rule's alpha and r are
-    /// scored by how well they predict vertices held out of the input, and one that predicts
-    /// them clearly better is taken (nine more runs). See README "Parameters".
+    /// Skip the hold-out check of the estimated alpha and r: by default, on meshes of 800
+    /// vertices (1,600 under impulsive noise, smooth shapes only) to 150k faces, the rule's
+    /// alpha and r and their neighbours on a grid are scored by how well they predict
+    /// vertices held out of the input, and one that predicts them clearly better is taken
+    /// (eight or nine more runs). See README "The hold-out check".
     #[arg(long = "no-holdout")]
     pub no_holdout: bool,
 }
