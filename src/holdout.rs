@@ -74,14 +74,33 @@ pub const HOLDOUT_GRID: [(f64, f64); 9] = [
 pub const HOLDOUT_MARGIN: f64 = 0.05;
 
 /// Meshes with fewer vertices are not checked: too few held out to tell the candidates apart.
-pub const HOLDOUT_MIN_VERTICES: usize = 800;
+pub const HOLDOUT_MIN_VERTICES: usize = 32;
+
+/// Meshes with fewer vertices hold out in several folds, disjoint, until the folds hold out
+/// one in [`HOLDOUT_SHARE`] of this many vertices (100) or [`HOLDOUT_MAX_FOLDS`] are made;
+/// each candidate runs on every fold and scores all the folds' held-out vertices together.
+pub const HOLDOUT_FOLD_VERTICES: usize = 800;
+
+/// At most this many folds (with [`HOLDOUT_SHARE`] = 8, nearly every vertex of a small mesh
+/// is held out once).
+pub const HOLDOUT_MAX_FOLDS: usize = 8;
 
 /// Under impulsive noise one vertex in this many of those read unmoved gets a fresh impulse
 /// (few, so that the input's share of moved vertices hardly changes).
 pub const IMPULSE_HOLDOUT_SHARE: usize = 32;
 
-/// Under impulsive noise meshes with fewer vertices are not checked (50 impulses at least).
-pub const IMPULSE_HOLDOUT_MIN_VERTICES: usize = 1600;
+/// Under impulsive noise meshes with fewer vertices are not checked.
+pub const IMPULSE_HOLDOUT_MIN_VERTICES: usize = 400;
+
+/// Under impulsive noise meshes with fewer vertices hold out in several folds (at most
+/// [`HOLDOUT_MAX_FOLDS`]), until the folds give about 50 impulses.
+pub const IMPULSE_HOLDOUT_FOLD_VERTICES: usize = 1600;
+
+/// How many folds a mesh of `n` vertices holds out in, where one fold suffices from
+/// `fold_vertices` up.
+pub fn folds(n: usize, fold_vertices: usize) -> usize {
+    fold_vertices.div_ceil(n.max(1)).clamp(1, HOLDOUT_MAX_FOLDS)
+}
 
 /// Under impulsive noise only smooth shapes are checked (flatness under this). On a shape of
 /// planes the vertices that read unmoved lie on the planes, away from the creases, and
@@ -282,25 +301,29 @@ fn take_vertices(
     }
 }
 
-/// Holds out vertices of `positions` (a mesh of `topology` and `faces`), for Gaussian noise:
-/// in a seeded random order, each vertex with neighbours and none held out yet goes, up to
-/// one in [`HOLDOUT_SHARE`]; it moves to the mean of its neighbours plus `sigma` times its
-/// mean edge length times a standard normal deviate, along its area-weighted normal.
+/// Holds out vertices of `positions` (a mesh of `topology` and `faces`), for Gaussian noise,
+/// in `folds` disjoint folds: in each, in a seeded random order, each vertex with neighbours,
+/// none held out yet in that fold and not held out in an earlier one goes, up to one in
+/// [`HOLDOUT_SHARE`]; it moves to the mean of its neighbours plus `sigma` times its mean edge
+/// length times a standard normal deviate, along its area-weighted normal. The first fold is
+/// the same whatever `folds` is.
 pub fn hold_out(
     topology: &crate::topology::Topology,
     faces: &[[u32; 3]],
     positions: &[V3],
     sigma: f64,
     seed: u64,
-) -> HeldOut {
+    folds: usize,
+) -> Vec<HeldOut> {
     let n = positions.len();
-    take_vertices(
+    take_folds(
         topology,
         faces,
         positions,
-        vec![false; n],
+        &vec![false; n],
         n / HOLDOUT_SHARE,
         seed,
+        folds,
         &mut |rng, _, st| {
             let d = sigma * st.edge * rng.gaussian();
             if d.is_finite() {
@@ -310,6 +333,42 @@ pub fn hold_out(
             }
         },
     )
+}
+
+/// [`take_vertices`] in `folds` disjoint folds (seeds `seed`, `seed + 1`, …): a fold takes
+/// no vertex `blocked` nor taken by an earlier fold. Empty folds are left out.
+#[allow(clippy::too_many_arguments)]
+fn take_folds(
+    topology: &crate::topology::Topology,
+    faces: &[[u32; 3]],
+    positions: &[V3],
+    blocked: &[bool],
+    max: usize,
+    seed: u64,
+    folds: usize,
+    place: &mut dyn FnMut(&mut crate::noise::Rng, V3, &Star) -> V3,
+) -> Vec<HeldOut> {
+    let mut taken = blocked.to_vec();
+    let mut out = Vec::with_capacity(folds);
+    for fold in 0..folds {
+        let held = take_vertices(
+            topology,
+            faces,
+            positions,
+            taken.clone(),
+            max,
+            seed.wrapping_add(fold as u64),
+            place,
+        );
+        if held.vertices.is_empty() {
+            break;
+        }
+        for &v in &held.vertices {
+            taken[v as usize] = true;
+        }
+        out.push(held);
+    }
+    out
 }
 
 /// Holds out vertices of `positions` for impulsive noise: the vertices whose detrended
@@ -334,7 +393,8 @@ pub fn hold_out_impulses(
     areas: &[f64],
     normals: &[V3],
     seed: u64,
-) -> Option<(HeldOut, f64)> {
+    folds: usize,
+) -> Option<(Vec<HeldOut>, f64)> {
     let smooth =
         crate::params::smooth_normals(topology, areas, normals, crate::params::FEATURE_PASSES);
     let umbrella = crate::params::umbrella_offsets(topology, positions, faces, areas, &smooth);
@@ -371,13 +431,14 @@ pub fn hold_out_impulses(
         return None;
     }
     let sigma = (sum / count as f64).sqrt();
-    let held = take_vertices(
+    let held = take_folds(
         topology,
         faces,
         positions,
-        blocked,
+        &blocked,
         n / IMPULSE_HOLDOUT_SHARE,
         seed,
+        folds,
         &mut |rng, p, st| {
             let sign = if rng.below(2) == 0 { -1.0 } else { 1.0 };
             let d = sign * sigma * st.edge;
@@ -389,6 +450,191 @@ pub fn hold_out_impulses(
         },
     );
     Some((held, sigma))
+}
+
+/// A mesh with patches held out: `positions` (the normalised frame of the problem it was
+/// made from) and, for each patch, the faces whose three vertices it holds out.
+#[derive(Debug, Clone)]
+pub struct HeldOutPatches {
+    pub positions: Vec<V3>,
+    pub patches: Vec<Vec<u32>>,
+}
+
+/// Holds out patches of `positions` for Gaussian noise, in `folds` disjoint folds: a patch is
+/// a vertex and its neighbours; in a seeded random order, each vertex none of whose
+/// neighbourhood to [`PATCH_SEPARATION`] edges holds a patch yet (nor an earlier fold's patch
+/// centre) is a centre. The patch's vertices are filled from the vertices around it (Jacobi
+/// sweeps of the mean of the neighbours, [`PATCH_FILL_SWEEPS`]) plus `sigma` times their mean
+/// edge length times a standard normal deviate along their normal; the faces scored are those
+/// with all three vertices in the patch (the centre's). Their output normals then never saw
+/// the patch's input noise, nor does anything else in the held-out mesh.
+pub fn hold_out_patches(
+    topology: &crate::topology::Topology,
+    faces: &[[u32; 3]],
+    positions: &[V3],
+    sigma: f64,
+    seed: u64,
+    target: usize,
+    max_folds: usize,
+) -> Vec<HeldOutPatches> {
+    let n = positions.len();
+    let mut centre_taken = vec![false; n];
+    let mut out: Vec<HeldOutPatches> = Vec::new();
+    let mut total = 0;
+    for fold in 0..max_folds {
+        if total >= target {
+            break;
+        }
+        let mut rng = crate::noise::Rng::new(seed.wrapping_add(fold as u64));
+        let mut order: Vec<usize> = (0..n).collect();
+        for i in (1..n).rev() {
+            let j = rng.below(i as u64 + 1) as usize;
+            order.swap(i, j);
+        }
+        let mut blocked = vec![false; n];
+        let (mut seen, mut stamp) = (vec![0u32; n], 0u32);
+        let mut pos = positions.to_vec();
+        let mut patches = Vec::new();
+        let mut in_patch = vec![false; n];
+        let mut members_all: Vec<Vec<u32>> = Vec::new();
+        for v in order {
+            if blocked[v] || centre_taken[v] {
+                continue;
+            }
+            let ring = crate::params::ring(topology, faces, v);
+            if ring.is_empty() {
+                continue;
+            }
+            // Block everything within PATCH_SEPARATION edges (a search of its own: a vertex
+            // another patch blocked still leads on).
+            stamp += 1;
+            seen[v] = stamp;
+            blocked[v] = true;
+            let mut frontier = vec![v as u32];
+            for _ in 0..PATCH_SEPARATION {
+                let mut next = Vec::new();
+                for &u in &frontier {
+                    for w in crate::params::ring(topology, faces, u as usize) {
+                        if seen[w as usize] != stamp {
+                            seen[w as usize] = stamp;
+                            blocked[w as usize] = true;
+                            next.push(w);
+                        }
+                    }
+                }
+                frontier = next;
+            }
+            centre_taken[v] = true;
+            let mut members = ring.clone();
+            members.push(v as u32);
+            for &u in &members {
+                in_patch[u as usize] = true;
+            }
+            let scored: Vec<u32> = topology
+                .faces_of_vertex(v)
+                .iter()
+                .copied()
+                .filter(|&f| faces[f as usize].iter().all(|&u| in_patch[u as usize]))
+                .collect();
+            patches.push(scored);
+            members_all.push(members);
+        }
+        if patches.is_empty() {
+            break;
+        }
+        // Fill: start each patch vertex at its neighbours' mean of the input, then sweep.
+        let members: Vec<u32> = members_all.iter().flatten().copied().collect();
+        let rings: Vec<Vec<u32>> = members
+            .iter()
+            .map(|&u| crate::params::ring(topology, faces, u as usize))
+            .collect();
+        for _ in 0..PATCH_FILL_SWEEPS {
+            let next: Vec<V3> = rings
+                .iter()
+                .map(|ring| {
+                    let mut m = [0.0; 3];
+                    for &w in ring {
+                        for k in 0..3 {
+                            m[k] += pos[w as usize][k];
+                        }
+                    }
+                    m.map(|c| c / ring.len().max(1) as f64)
+                })
+                .collect();
+            for (&u, p) in members.iter().zip(next) {
+                pos[u as usize] = p;
+            }
+        }
+        let filled = pos.clone();
+        for &u in &members {
+            if let Some(st) = star(topology, faces, &filled, u as usize) {
+                let d = sigma * st.edge * rng.gaussian();
+                if d.is_finite() {
+                    pos[u as usize] =
+                        std::array::from_fn(|k| filled[u as usize][k] + d * st.normal[k]);
+                }
+            }
+        }
+        total += patches.len();
+        out.push(HeldOutPatches {
+            positions: pos,
+            patches,
+        });
+    }
+    out
+}
+
+/// Patch centres are more than this many edges apart: a patch's filling reads its vertices'
+/// neighbours, two edges from its centre at most, and no other patch's vertex is there.
+pub const PATCH_SEPARATION: usize = 3;
+
+/// Jacobi sweeps of the patches' filling.
+pub const PATCH_FILL_SWEEPS: usize = 20;
+
+/// Patches are held out only on smooth shapes (flatness under this) and under Gaussian
+/// noise. The filling rounds whatever lies inside a patch, and on a shape of planes that is
+/// a crease: fandisk under σ = 0.1 along the normals, the patches took half the α, 2.44°
+/// against the rule's 1.11°.
+pub const PATCH_MAX_FLATNESS: f64 = 0.5;
+
+/// Patches are held out in folds (at most [`HOLDOUT_MAX_FOLDS`]) until this many are.
+pub const PATCH_TARGET: usize = 1000;
+
+/// A candidate is taken on the patches' score where that is this many standard errors of
+/// the patches' paired differences below the rule's …
+pub const PATCH_T: f64 = 2.0;
+
+/// … and its vertex score is this many below the rule's too. The patches' filling rounds
+/// detail as small as a patch, and the patches alone then prefer smoothing it away: on the
+/// 28 bumpy spheres under Gaussian noise that moved 14 outputs the wrong way (bumps three
+/// edges wide under σ = 0.05: 4.84° → 6.36°); with the vertices agreeing, 4.
+pub const PATCH_AGREE_T: f64 = 1.0;
+
+/// Each patch's mean squared distance of its scored faces' output unit normals from their
+/// input unit normals.
+pub fn normal_errors(
+    patches: &[Vec<u32>],
+    faces: &[[u32; 3]],
+    output: &[V3],
+    input_normals: &[V3],
+) -> Vec<f64> {
+    use crate::operators::{cross, norm, sub};
+    patches
+        .iter()
+        .filter(|p| !p.is_empty())
+        .map(|p| {
+            let mut e = 0.0;
+            for &f in p {
+                let [a, b, c] = faces[f as usize].map(|u| output[u as usize]);
+                let x = cross(sub(b, a), sub(c, a));
+                let l = norm(x);
+                let nrm = if l > 0.0 { x.map(|c| c / l) } else { [0.0; 3] };
+                let d = sub(nrm, input_normals[f as usize]);
+                e += crate::operators::dot(d, d);
+            }
+            e / p.len() as f64
+        })
+        .collect()
 }
 
 /// Each held-out vertex's squared distance from its output position to its input position
@@ -412,6 +658,11 @@ pub struct Candidate {
     pub r: f64,
     pub score: f64,
     pub t: f64,
+    /// The patches' score (mean squared distance of the held-out patches' output face
+    /// normals from their input normals, [`normal_errors`]) and its paired t against the
+    /// rule's; `None` where no patches were held out ([`PATCH_MAX_FLATNESS`]).
+    pub patch_score: Option<f64>,
+    pub patch_t: Option<f64>,
 }
 
 /// What the hold-out check did, for the report.
@@ -421,8 +672,13 @@ pub struct Selection {
     /// The level of the fresh noise (Gaussian: [`noise_level`]; impulsive: the moved
     /// vertices' root mean square offset), in units of the local mean edge length.
     pub sigma: f64,
-    /// Vertices held out.
+    /// Vertices held out, in all the folds.
     pub held_out: usize,
+    /// Patches held out ([`hold_out_patches`]; 0 where none were).
+    pub patches: usize,
+    /// Folds held out ([`folds`]): 1 from [`HOLDOUT_FOLD_VERTICES`] vertices up
+    /// ([`IMPULSE_HOLDOUT_FOLD_VERTICES`] under impulsive noise).
+    pub folds: usize,
     /// The mode's grid at the rule's α and r, with their scores; the first is the rule's.
     pub candidates: Vec<Candidate>,
     /// The candidate the scores chose (0: the rule's).
@@ -441,10 +697,35 @@ pub struct Selection {
 impl Selection {
     /// The candidate the scores choose: the best of those under `1 −` [`HOLDOUT_MARGIN`]
     /// of the rule's score and [`HOLDOUT_T`] standard errors below it; the rule's where none is.
+    ///
+    /// Where patches were held out, a candidate whose patch score is under the rule's by
+    /// [`PATCH_T`] standard errors, and whose vertex score is under it by [`PATCH_AGREE_T`],
+    /// comes first: the best patch score of those.
     pub fn choose(candidates: &[Candidate]) -> usize {
         let Some(rule) = candidates.first() else {
             return 0;
         };
+        if let Some(rule_patch) = rule.patch_score.filter(|s| s.is_finite()) {
+            let by_patches = candidates
+                .iter()
+                .enumerate()
+                .skip(1)
+                .filter_map(|(i, c)| match (c.patch_score, c.patch_t) {
+                    (Some(s), Some(t))
+                        if s.is_finite()
+                            && s < rule_patch
+                            && t < -PATCH_T
+                            && c.t < -PATCH_AGREE_T =>
+                    {
+                        Some((i, s))
+                    }
+                    _ => None,
+                })
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((i, _)) = by_patches {
+                return i;
+            }
+        }
         candidates
             .iter()
             .enumerate()
@@ -481,11 +762,13 @@ fn paired_t(errors: &[f64], rule: &[f64]) -> f64 {
     }
 }
 
-/// Runs the check in `mode`: holds out vertices of `problem`'s input, denoises the result
-/// at every candidate of the mode's grid around `alpha` and `r` (the rule's, after its
-/// restarts), each with `opts` but those, and scores them. `run` denoises a problem with given
-/// options (the caller's device goes with it). A candidate whose run fails scores infinity.
-/// `None` where nothing can be held out (no vertex reads moved under impulsive noise).
+/// Runs the check in `mode`: holds out vertices of `problem`'s input (in [`folds`] on small
+/// meshes), and under Gaussian noise on smooth shapes patches too ([`hold_out_patches`]),
+/// denoises every held-out mesh at every candidate of the mode's grid around `alpha` and `r`
+/// (the rule's, after its restarts), each with `opts` but those, and scores them. `run`
+/// denoises a problem with given options (the caller's device goes with it). A candidate
+/// whose run fails scores infinity. `None` where nothing can be held out (no vertex reads
+/// moved under impulsive noise) or a held-out mesh cannot be prepared.
 pub fn select(
     problem: &Problem,
     opts: &DenoiseOptions,
@@ -495,74 +778,143 @@ pub fn select(
     run: &(dyn Fn(&Problem, &DenoiseOptions) -> Result<Vec<V3>> + Sync),
 ) -> Result<Option<Selection>> {
     let start = std::time::Instant::now();
-    let (held, sigma, grid): (HeldOut, f64, &[(f64, f64)]) = match mode {
+    let n = problem.topology.n_vertices;
+    let (folds, sigma, grid): (Vec<HeldOut>, f64, &[(f64, f64)]) = match mode {
         Mode::Gaussian => {
             let sigma = noise_level(&problem.estimate);
-            let held = hold_out(
+            let folds = hold_out(
                 &problem.topology,
                 &problem.faces,
                 &problem.positions,
                 sigma,
                 HOLDOUT_SEED,
+                folds(n, HOLDOUT_FOLD_VERTICES),
             );
-            (held, sigma, &HOLDOUT_GRID)
+            (folds, sigma, &HOLDOUT_GRID)
         }
         Mode::Impulsive => {
-            let Some((held, sigma)) = hold_out_impulses(
+            let Some((folds, sigma)) = hold_out_impulses(
                 &problem.topology,
                 &problem.faces,
                 &problem.positions,
                 &problem.geometry.areas,
                 &problem.geometry.normals,
                 HOLDOUT_SEED,
+                folds(n, IMPULSE_HOLDOUT_FOLD_VERTICES),
             ) else {
                 return Ok(None);
             };
-            (held, sigma, &IMPULSE_GRID)
+            (folds, sigma, &IMPULSE_GRID)
         }
     };
-    if held.vertices.is_empty() {
+    let folds: Vec<HeldOut> = folds
+        .into_iter()
+        .filter(|h| !h.vertices.is_empty())
+        .collect();
+    if folds.is_empty() {
         return Ok(None);
     }
-    let mesh = Mesh::new(held.positions, problem.faces.as_ref().clone());
-    // The check never fails a run the rule could make: where the held-out mesh cannot be
-    // prepared, there is no check.
-    let Ok(held_problem) = Problem::with_fold_orientation(&mesh, "hold-out check", true) else {
-        return Ok(None);
+    let patch_folds = if mode == Mode::Gaussian && problem.estimate.flatness < PATCH_MAX_FLATNESS {
+        hold_out_patches(
+            &problem.topology,
+            &problem.faces,
+            &problem.positions,
+            sigma,
+            HOLDOUT_SEED,
+            PATCH_TARGET,
+            HOLDOUT_MAX_FOLDS,
+        )
+    } else {
+        Vec::new()
     };
-    drop(mesh);
-    let evaluate = |&(fa, fr): &(f64, f64)| -> Option<Vec<f64>> {
+    // Every held-out mesh: the vertices' folds, then the patches'. The check never fails a
+    // run the rule could make: where a held-out mesh cannot be prepared, there is no check.
+    enum Scored {
+        Vertices(Vec<u32>),
+        Patches(Vec<Vec<u32>>),
+    }
+    let mut meshes: Vec<(Problem, Scored)> = Vec::with_capacity(folds.len() + patch_folds.len());
+    let held_out: usize = folds.iter().map(|h| h.vertices.len()).sum();
+    let patches: usize = patch_folds.iter().map(|p| p.patches.len()).sum();
+    let prepared = folds
+        .into_iter()
+        .map(|h| (h.positions, Scored::Vertices(h.vertices)))
+        .chain(
+            patch_folds
+                .into_iter()
+                .map(|p| (p.positions, Scored::Patches(p.patches))),
+        );
+    for (positions, scored) in prepared {
+        let mesh = Mesh::new(positions, problem.faces.as_ref().clone());
+        let Ok(p) = Problem::with_fold_orientation(&mesh, "hold-out check", true) else {
+            return Ok(None);
+        };
+        meshes.push((p, scored));
+    }
+    // Every (candidate, held-out mesh) pair.
+    let pairs: Vec<(usize, usize)> = (0..grid.len())
+        .flat_map(|c| (0..meshes.len()).map(move |m| (c, m)))
+        .collect();
+    let evaluate = |&(c, m): &(usize, usize)| -> Option<Vec<f64>> {
+        let (fa, fr) = grid[c];
         let o = DenoiseOptions {
             alpha: Some(alpha * fa),
             r: Some(r * fr),
             ..opts.clone()
         };
-        run(&held_problem, &o)
-            .ok()
-            .map(|out| errors(&held.vertices, &out, &problem.positions))
+        let (held, scored) = &meshes[m];
+        run(held, &o).ok().map(|out| match scored {
+            Scored::Vertices(v) => errors(v, &out, &problem.positions),
+            Scored::Patches(p) => normal_errors(p, &problem.faces, &out, &problem.geometry.normals),
+        })
     };
-    let runs: Vec<Option<Vec<f64>>> = if opts.backend == crate::denoise::Backend::Cpu {
+    let per_pair: Vec<Option<Vec<f64>>> = if opts.backend == crate::denoise::Backend::Cpu {
         use rayon::prelude::*;
-        grid.par_iter().map(evaluate).collect()
+        pairs.par_iter().map(evaluate).collect()
     } else {
-        grid.iter().map(evaluate).collect()
+        pairs.iter().map(evaluate).collect()
     };
-    let rule = runs[0].clone().unwrap_or_default();
+    let is_patch: Vec<bool> = meshes
+        .iter()
+        .map(|(_, s)| matches!(s, Scored::Patches(_)))
+        .collect();
+    drop(meshes);
+    // A candidate's errors of one kind: its held-out meshes' of that kind, in order; `None`
+    // where one of those runs failed.
+    let gather = |c: usize, patch: bool| -> Option<Vec<f64>> {
+        let row = &per_pair[c * is_patch.len()..(c + 1) * is_patch.len()];
+        row.iter()
+            .zip(&is_patch)
+            .filter(|(_, &p)| p == patch)
+            .try_fold(Vec::new(), |mut all, (e, _)| {
+                all.extend_from_slice(e.as_ref()?);
+                Some(all)
+            })
+    };
+    let score = |e: &Option<Vec<f64>>, rule: &[f64]| match e {
+        Some(e) if !e.is_empty() => (e.iter().sum::<f64>() / e.len() as f64, paired_t(e, rule)),
+        _ => (f64::INFINITY, 0.0),
+    };
+    let rule = gather(0, false).unwrap_or_default();
+    let rule_patch = gather(0, true).unwrap_or_default();
     let candidates: Vec<Candidate> = grid
         .iter()
-        .zip(&runs)
-        .map(|(&(fa, fr), e)| {
-            let (score, t) = match e {
-                Some(e) if !e.is_empty() => {
-                    (e.iter().sum::<f64>() / e.len() as f64, paired_t(e, &rule))
-                }
-                _ => (f64::INFINITY, 0.0),
+        .enumerate()
+        .map(|(c, &(fa, fr))| {
+            let (score_v, t) = score(&gather(c, false), &rule);
+            let (patch_score, patch_t) = if patches > 0 {
+                let (s, t) = score(&gather(c, true), &rule_patch);
+                (Some(s), Some(t))
+            } else {
+                (None, None)
             };
             Candidate {
                 alpha: alpha * fa,
                 r: r * fr,
-                score,
+                score: score_v,
                 t,
+                patch_score,
+                patch_t,
             }
         })
         .collect();
@@ -570,7 +922,9 @@ pub fn select(
     Ok(Some(Selection {
         mode,
         sigma,
-        held_out: held.vertices.len(),
+        held_out,
+        folds: is_patch.iter().filter(|&&p| !p).count(),
+        patches,
         candidates,
         chosen,
         refused: false,
@@ -586,7 +940,7 @@ mod tests {
     fn the_held_out_vertices_are_no_two_neighbours_and_one_in_eight_at_most() {
         let mesh = crate::generate::sphere(16);
         let topo = crate::topology::Topology::new(mesh.positions.len(), &mesh.faces);
-        let held = hold_out(&topo, &mesh.faces, &mesh.positions, 0.0, 1);
+        let held = hold_out(&topo, &mesh.faces, &mesh.positions, 0.0, 1, 1).remove(0);
         let n = mesh.positions.len();
         assert!(held.vertices.len() <= n / HOLDOUT_SHARE);
         // A greedy independent set of a triangulated sphere takes far more than a tenth.
@@ -606,18 +960,53 @@ mod tests {
             }
         }
         // The same seed holds out the same vertices; another seed others.
-        let again = hold_out(&topo, &mesh.faces, &mesh.positions, 0.0, 1);
+        let again = hold_out(&topo, &mesh.faces, &mesh.positions, 0.0, 1, 1).remove(0);
         assert_eq!(again.vertices, held.vertices);
-        let other = hold_out(&topo, &mesh.faces, &mesh.positions, 0.0, 2);
+        let other = hold_out(&topo, &mesh.faces, &mesh.positions, 0.0, 2, 1).remove(0);
         assert_ne!(other.vertices, held.vertices);
+    }
+
+    #[test]
+    fn small_meshes_hold_out_in_disjoint_folds_and_the_first_fold_is_the_single_one() {
+        assert_eq!(folds(100_000, HOLDOUT_FOLD_VERTICES), 1);
+        assert_eq!(folds(HOLDOUT_FOLD_VERTICES, HOLDOUT_FOLD_VERTICES), 1);
+        assert_eq!(folds(HOLDOUT_FOLD_VERTICES - 1, HOLDOUT_FOLD_VERTICES), 2);
+        assert_eq!(folds(300, HOLDOUT_FOLD_VERTICES), 3);
+        assert_eq!(folds(40, HOLDOUT_FOLD_VERTICES), HOLDOUT_MAX_FOLDS);
+        let mesh = crate::generate::sphere(6);
+        let n = mesh.positions.len();
+        let topo = crate::topology::Topology::new(n, &mesh.faces);
+        let k = folds(n, HOLDOUT_FOLD_VERTICES);
+        let all = hold_out(&topo, &mesh.faces, &mesh.positions, 0.1, 7, k);
+        assert!(
+            all.len() > 1 && all.len() <= k,
+            "{} folds of {k}",
+            all.len()
+        );
+        let single = hold_out(&topo, &mesh.faces, &mesh.positions, 0.1, 7, 1);
+        assert_eq!(single.len(), 1);
+        assert_eq!(all[0].vertices, single[0].vertices);
+        assert_eq!(all[0].positions, single[0].positions);
+        let mut seen = vec![false; n];
+        let mut total = 0;
+        for fold in &all {
+            assert!(fold.vertices.len() <= n / HOLDOUT_SHARE);
+            for &v in &fold.vertices {
+                assert!(!seen[v as usize], "vertex {v} held out twice");
+                seen[v as usize] = true;
+                total += 1;
+            }
+        }
+        // Together the folds hold out far more than one fold does.
+        assert!(total >= 3 * single[0].vertices.len(), "{total} held out");
     }
 
     #[test]
     fn the_fresh_noise_has_the_level_asked_for() {
         let mesh = crate::generate::sphere(40);
         let topo = crate::topology::Topology::new(mesh.positions.len(), &mesh.faces);
-        let quiet = hold_out(&topo, &mesh.faces, &mesh.positions, 0.0, 3);
-        let noisy = hold_out(&topo, &mesh.faces, &mesh.positions, 0.2, 3);
+        let quiet = hold_out(&topo, &mesh.faces, &mesh.positions, 0.0, 3, 1).remove(0);
+        let noisy = hold_out(&topo, &mesh.faces, &mesh.positions, 0.2, 3, 1).remove(0);
         assert_eq!(quiet.vertices, noisy.vertices);
         let h = crate::noise::mean_edge_length(&mesh).unwrap();
         let n = noisy.vertices.len() as f64;
@@ -663,8 +1052,10 @@ mod tests {
             &geometry.areas,
             &geometry.normals,
             5,
+            1,
         )
         .unwrap();
+        let held = &held[0];
         // The moved vertices' offsets (two edges) and their neighbours' (a sixth of that),
         // which stand out as far from a clean sphere's median.
         assert!(
@@ -691,6 +1082,7 @@ mod tests {
             &geometry.areas,
             &geometry.normals,
             5,
+            1,
         );
         assert!(clean.is_none());
     }
@@ -702,6 +1094,8 @@ mod tests {
             r: 1.0,
             score,
             t,
+            patch_score: None,
+            patch_t: None,
         };
         let rule = c(1.0, 0.0);
         // Under the margin and significant: taken; the best of several such.
@@ -718,5 +1112,110 @@ mod tests {
         assert_eq!(Selection::choose(&[c(f64::INFINITY, 0.0), c(1.0, 0.0)]), 1);
         assert_eq!(Selection::choose(&[rule]), 0);
         assert_eq!(Selection::choose(&[]), 0);
+        // With patches: a candidate the patches put well below the rule, and the vertices
+        // below it too, is taken even inside the vertices' margin; the best patch score of
+        // such; where the vertices do not agree, the vertices' choice.
+        let p = |score: f64, t: f64, ps: f64, pt: f64| Candidate {
+            patch_score: Some(ps),
+            patch_t: Some(pt),
+            ..c(score, t)
+        };
+        let rule = p(1.0, 0.0, 1.0, 0.0);
+        assert_eq!(Selection::choose(&[rule, p(0.98, -1.5, 0.9, -3.0)]), 1);
+        assert_eq!(
+            Selection::choose(&[rule, p(0.98, -1.5, 0.9, -3.0), p(0.99, -1.2, 0.8, -2.5)]),
+            2
+        );
+        // Patches not significant, or the vertices against: the vertices' rule.
+        assert_eq!(Selection::choose(&[rule, p(0.98, -1.5, 0.9, -1.5)]), 0);
+        assert_eq!(Selection::choose(&[rule, p(1.02, 0.5, 0.8, -9.0)]), 0);
+        assert_eq!(
+            Selection::choose(&[rule, p(1.02, 0.5, 0.8, -9.0), p(0.9, -4.0, 1.1, 3.0)]),
+            2
+        );
+        // The rule's patch run failed: the vertices' rule.
+        let failed = p(1.0, 0.0, f64::INFINITY, 0.0);
+        assert_eq!(Selection::choose(&[failed, p(0.98, -1.5, 0.9, -3.0)]), 0);
+    }
+
+    #[test]
+    fn patches_are_apart_filled_from_around_and_score_their_centres_faces() {
+        let mesh = crate::generate::sphere(16);
+        let n = mesh.positions.len();
+        let topo = crate::topology::Topology::new(n, &mesh.faces);
+        let one = hold_out_patches(&topo, &mesh.faces, &mesh.positions, 0.0, 9, 1, 1);
+        assert_eq!(one.len(), 1);
+        let held = &one[0];
+        assert!(
+            held.patches.len() > n / 60,
+            "{} patches",
+            held.patches.len()
+        );
+        // A patch's members: the centre (the vertex all its scored faces share) and its ring.
+        let mut owner = vec![usize::MAX; n];
+        for (k, faces) in held.patches.iter().enumerate() {
+            assert!(!faces.is_empty());
+            let centre = (0..n)
+                .find(|&v| {
+                    faces
+                        .iter()
+                        .all(|&f| mesh.faces[f as usize].contains(&(v as u32)))
+                })
+                .expect("a centre");
+            assert_eq!(faces.len(), topo.faces_of_vertex(centre).len());
+            let mut members = crate::params::ring(&topo, &mesh.faces, centre);
+            members.push(centre as u32);
+            for &u in &members {
+                assert_eq!(owner[u as usize], usize::MAX, "vertex {u} in two patches");
+                owner[u as usize] = k;
+            }
+        }
+        // No member of one patch beside a member of another (the fillings read only their
+        // own members and the vertices around them), and the vertices outside stay.
+        for v in 0..n {
+            if owner[v] == usize::MAX {
+                assert_eq!(held.positions[v], mesh.positions[v]);
+                continue;
+            }
+            for w in crate::params::ring(&topo, &mesh.faces, v) {
+                let o = owner[w as usize];
+                assert!(
+                    o == usize::MAX || o == owner[v],
+                    "patches {} and {o} touch",
+                    owner[v]
+                );
+            }
+        }
+        // Filled without noise, a patch of a sphere lies just inside it (the mean of its
+        // neighbours, their neighbours in turn: a sag of about the square of two edges over
+        // twice the radius), within half an edge.
+        let h = crate::noise::mean_edge_length(&mesh).unwrap();
+        for v in (0..n).filter(|&v| owner[v] != usize::MAX) {
+            let r = crate::operators::norm(held.positions[v]);
+            let r0 = crate::operators::norm(mesh.positions[v]);
+            assert!(r < r0 && r0 - r < 0.5 * h, "vertex {v}: {r} against {r0}");
+        }
+        // More folds until the target: disjoint centres, the first fold the same.
+        let target = 3 * held.patches.len();
+        let more = hold_out_patches(&topo, &mesh.faces, &mesh.positions, 0.0, 9, target, 8);
+        assert!(more.len() >= 3 && more.len() <= 8, "{} folds", more.len());
+        assert_eq!(more[0].patches, held.patches);
+        // Scored against the input's own normals, an output equal to the input scores 0.
+        let geometry = crate::operators::Geometry::new(&topo, &mesh.positions, &mesh.faces);
+        let e = normal_errors(
+            &held.patches,
+            &mesh.faces,
+            &mesh.positions,
+            &geometry.normals,
+        );
+        assert_eq!(e.len(), held.patches.len());
+        assert!(e.iter().all(|&x| x < 1e-20));
+        let e = normal_errors(
+            &held.patches,
+            &mesh.faces,
+            &held.positions,
+            &geometry.normals,
+        );
+        assert!(e.iter().all(|&x| x > 0.0));
     }
 }

@@ -3,7 +3,7 @@
 //! another candidate the output is better.
 
 use tvdenoise::denoise::{run, DenoiseOptions, Denoised, Problem};
-use tvdenoise::holdout::{Mode, HOLDOUT_MIN_VERTICES};
+use tvdenoise::holdout::{Mode, HOLDOUT_FOLD_VERTICES, HOLDOUT_MIN_VERTICES};
 use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
 use tvdenoise::{generate, Mesh};
 
@@ -108,6 +108,29 @@ fn a_thin_torus_under_isotropic_noise_gets_heavier_smoothing_and_comes_out_bette
 }
 
 #[test]
+fn a_coarse_sphere_is_checked_in_folds_and_comes_out_better() {
+    // 300 faces, σ = 0.2 along the normals: one fold would hold out 19 vertices, too few to
+    // tell the candidates apart; the folds hold out nearly all of them once.
+    let clean = generate::sphere(5);
+    let input = noisy(&clean, 0.2, NoiseMode::Normal, 1.0, 11);
+    assert!(input.positions.len() < HOLDOUT_FOLD_VERTICES);
+    let problem = Problem::new(&input, "coarse sphere").expect("prepare");
+    let rule = denoise(&problem, false);
+    let checked = denoise(&problem, true);
+    let h = checked.report.holdout.clone().expect("the check ran");
+    assert_eq!(h.mode, Mode::Gaussian);
+    assert!(h.folds > 1, "{h:?}");
+    assert!(h.held_out > input.positions.len() / 2, "{h:?}");
+    assert_ne!(h.chosen, 0, "{h:?}");
+    let (a, b) = (
+        msae_deg(rule, &input, &clean),
+        msae_deg(checked, &input, &clean),
+    );
+    eprintln!("coarse sphere, σ = 0.2: rule {a:.3}°, checked {b:.3}°");
+    assert!(b < 0.8 * a, "checked {b:.3}° against the rule's {a:.3}°");
+}
+
+#[test]
 fn the_check_runs_only_with_both_parameters_estimated_on_meshes_it_can_read() {
     let clean = generate::sphere(16);
     let input = noisy(&clean, 0.2, NoiseMode::Normal, 1.0, 1);
@@ -137,8 +160,8 @@ fn the_check_runs_only_with_both_parameters_estimated_on_meshes_it_can_read() {
         let out = run(&problem, &given, None, &mut |_| {}).expect("denoise");
         assert!(out.report.holdout.is_none());
     }
-    // Too few vertices to hold out.
-    let small = noisy(&generate::sphere(6), 0.2, NoiseMode::Normal, 1.0, 1);
+    // Too few vertices to hold out, even in folds.
+    let small = noisy(&generate::sphere(2), 0.2, NoiseMode::Normal, 1.0, 1);
     let problem = Problem::new(&small, "small sphere").expect("prepare");
     assert!(small.positions.len() < HOLDOUT_MIN_VERTICES);
     assert_eq!(tvdenoise::holdout::applies(&problem, &opts), None);
