@@ -96,11 +96,13 @@ pub struct DenoiseOptions {
     /// ([`crate::params::PLANAR_EXTRA_PASSES`], [`crate::params::TANGENTIAL_EXTRA_PASSES`]).
     pub passes: usize,
     /// Check the estimated α and r against their neighbours by a hold-out of the input's
-    /// vertices, and take a neighbour that predicts them clearly better ([`crate::holdout`];
-    /// not in the paper). Runs with α and r both estimated, on meshes of
-    /// [`crate::holdout::HOLDOUT_MIN_VERTICES`] to [`crate::holdout::HOLDOUT_MAX_FACES`]
-    /// faces (under impulsive noise on smooth shapes only), where it costs eight or nine more
-    /// runs. On by default.
+    /// vertices (and, on smooth shapes under Gaussian noise, of patches), and take a
+    /// neighbour that predicts them clearly better ([`crate::holdout`]; not in the paper).
+    /// Runs with α and r both estimated, on meshes of
+    /// [`crate::holdout::HOLDOUT_MIN_VERTICES`] vertices to
+    /// [`crate::holdout::HOLDOUT_MAX_FACES`] faces (under impulsive noise on smooth shapes
+    /// of [`crate::holdout::IMPULSE_HOLDOUT_MIN_VERTICES`] vertices up only), where it costs
+    /// eight or nine more runs per held-out mesh. On by default.
     pub holdout: bool,
 }
 

@@ -38,7 +38,23 @@
 //! `1 −` [`HOLDOUT_MARGIN`] of it and below it by [`HOLDOUT_T`] standard errors of the
 //! held-out vertices' paired differences. The check runs on meshes of
 //! [`HOLDOUT_MIN_VERTICES`] ([`IMPULSE_HOLDOUT_MIN_VERTICES`] under impulsive noise) to
-//! [`HOLDOUT_MAX_FACES`] faces: it costs one run per candidate.
+//! [`HOLDOUT_MAX_FACES`] faces: it costs one run per candidate and held-out mesh. Meshes
+//! under [`HOLDOUT_FOLD_VERTICES`] vertices ([`IMPULSE_HOLDOUT_FOLD_VERTICES`]) hold out in
+//! several disjoint folds ([`folds`]), so that a 300-face sphere holds out nearly all its
+//! vertices once (σ = 0.2 along the normals: 12.16° at the rule's α, 5.57° at the half the
+//! check took).
+//!
+//! **Patches.** A vertex's position says little of its faces' normals, which the mean angle
+//! measures: on the 20 Gaussian inputs made from the meshes outside, the vertices' scores
+//! ranked the candidates with a mean Spearman correlation of 0.88 to their MSAE. On smooth
+//! shapes ([`PATCH_MAX_FLATNESS`]) under Gaussian noise the check also holds out patches — a
+//! vertex and its neighbours, filled from the vertices around them plus fresh noise
+//! ([`hold_out_patches`]) — and scores the squared distance of the centre's faces' output
+//! normals from their input normals ([`normal_errors`]): those normals never saw any noise
+//! the input normals carry, so that is the error against the clean normals plus a constant,
+//! as above, but of normals (correlation 0.965). A candidate the patches put [`PATCH_T`]
+//! standard errors below the rule, and the vertices [`PATCH_AGREE_T`] below too, is taken
+//! first (bone, σ = 0.3: 6.13° → 4.72°, the oracle's 4.72°).
 
 use crate::denoise::{DenoiseOptions, Problem};
 use crate::error::Result;
@@ -135,6 +151,18 @@ pub const IMPULSE_GRID: [(f64, f64); 8] = [
 /// outside stood 2.4–7.2 standard errors below under Gaussian noise, 4.6–32.6 under
 /// impulsive noise.
 pub const HOLDOUT_T: f64 = 2.0;
+
+/// Where fewer vertices than this are held out (in all the folds), a candidate needs
+/// [`HOLDOUT_T_FEW`] standard errors rather than [`HOLDOUT_T`].
+pub const HOLDOUT_FEW: usize = 100;
+
+/// Measured on the 170 coarse shapes (40–1,200 faces, σ = 0.1–0.3 and 10% moved), replaying
+/// the choice on every candidate's MSAE: at 2 standard errors the folds changed 64 outputs,
+/// 45 better, and left 9 worse than their input (a cylinder of 8 sides with 10% moved, 7.65° →
+/// 12.80° from an input at 7.95°, at t = −2.2 on 32 vertices); at 3, 48 changed, 36 better,
+/// 8 worse than their input, the geometric mean of output over input 0.3884× against
+/// 0.3835×.
+pub const HOLDOUT_T_FEW: f64 = 3.0;
 
 /// Meshes with more faces are not checked: the candidates' runs cost nine times the
 /// denoising. The rule was fitted on meshes of 13k–269k faces, where it is within 6% of the
@@ -460,10 +488,11 @@ pub struct HeldOutPatches {
     pub patches: Vec<Vec<u32>>,
 }
 
-/// Holds out patches of `positions` for Gaussian noise, in `folds` disjoint folds: a patch is
-/// a vertex and its neighbours; in a seeded random order, each vertex none of whose
-/// neighbourhood to [`PATCH_SEPARATION`] edges holds a patch yet (nor an earlier fold's patch
-/// centre) is a centre. The patch's vertices are filled from the vertices around it (Jacobi
+/// Holds out patches of `positions` for Gaussian noise, in folds (seeds `seed`, `seed + 1`,
+/// …) until `target` patches are or `max_folds` folds: a patch is a vertex and its
+/// neighbours; in a fold, in a seeded random order, each vertex with neighbours, none of
+/// whose neighbourhood to [`PATCH_SEPARATION`] edges holds a patch centre yet and not a
+/// centre in an earlier fold, is a centre. The patch's vertices are filled from the vertices around it (Jacobi
 /// sweeps of the mean of the neighbours, [`PATCH_FILL_SWEEPS`]) plus `sigma` times their mean
 /// edge length times a standard normal deviate along their normal; the faces scored are those
 /// with all three vertices in the patch (the centre's). Their output normals then never saw
@@ -696,12 +725,13 @@ pub struct Selection {
 
 impl Selection {
     /// The candidate the scores choose: the best of those under `1 −` [`HOLDOUT_MARGIN`]
-    /// of the rule's score and [`HOLDOUT_T`] standard errors below it; the rule's where none is.
+    /// of the rule's score and [`HOLDOUT_T`] standard errors below it ([`HOLDOUT_T_FEW`]
+    /// where under [`HOLDOUT_FEW`] vertices were `held_out`); the rule's where none is.
     ///
     /// Where patches were held out, a candidate whose patch score is under the rule's by
     /// [`PATCH_T`] standard errors, and whose vertex score is under it by [`PATCH_AGREE_T`],
     /// comes first: the best patch score of those.
-    pub fn choose(candidates: &[Candidate]) -> usize {
+    pub fn choose(candidates: &[Candidate], held_out: usize) -> usize {
         let Some(rule) = candidates.first() else {
             return 0;
         };
@@ -726,6 +756,11 @@ impl Selection {
                 return i;
             }
         }
+        let t_needed = if held_out < HOLDOUT_FEW {
+            HOLDOUT_T_FEW
+        } else {
+            HOLDOUT_T
+        };
         candidates
             .iter()
             .enumerate()
@@ -733,7 +768,7 @@ impl Selection {
             .filter(|(_, c)| {
                 c.score.is_finite()
                     && (!rule.score.is_finite()
-                        || c.score < rule.score * (1.0 - HOLDOUT_MARGIN) && c.t < -HOLDOUT_T)
+                        || c.score < rule.score * (1.0 - HOLDOUT_MARGIN) && c.t < -t_needed)
             })
             .min_by(|a, b| a.1.score.total_cmp(&b.1.score))
             .map_or(0, |(i, _)| i)
@@ -918,7 +953,7 @@ pub fn select(
             }
         })
         .collect();
-    let chosen = Selection::choose(&candidates);
+    let chosen = Selection::choose(&candidates, held_out);
     Ok(Some(Selection {
         mode,
         sigma,
@@ -1099,19 +1134,31 @@ mod tests {
         };
         let rule = c(1.0, 0.0);
         // Under the margin and significant: taken; the best of several such.
-        assert_eq!(Selection::choose(&[rule, c(0.97, -5.0), c(0.99, -5.0)]), 0);
-        assert_eq!(Selection::choose(&[rule, c(0.97, -5.0), c(0.94, -5.0)]), 2);
-        assert_eq!(Selection::choose(&[rule, c(0.90, -3.0), c(0.80, -4.0)]), 2);
-        // Better by far, but within the noise of its held-out vertices: the rule stays.
-        assert_eq!(Selection::choose(&[rule, c(0.90, -0.5)]), 0);
         assert_eq!(
-            Selection::choose(&[rule, c(f64::INFINITY, 0.0), c(0.5, -9.0)]),
+            Selection::choose(&[rule, c(0.97, -5.0), c(0.99, -5.0)], 1000),
+            0
+        );
+        assert_eq!(
+            Selection::choose(&[rule, c(0.97, -5.0), c(0.94, -5.0)], 1000),
+            2
+        );
+        assert_eq!(
+            Selection::choose(&[rule, c(0.90, -3.0), c(0.80, -4.0)], 1000),
+            2
+        );
+        // Better by far, but within the noise of its held-out vertices: the rule stays.
+        assert_eq!(Selection::choose(&[rule, c(0.90, -0.5)], 1000), 0);
+        assert_eq!(
+            Selection::choose(&[rule, c(f64::INFINITY, 0.0), c(0.5, -9.0)], 1000),
             2
         );
         // The rule's own run failed: any candidate that ran.
-        assert_eq!(Selection::choose(&[c(f64::INFINITY, 0.0), c(1.0, 0.0)]), 1);
-        assert_eq!(Selection::choose(&[rule]), 0);
-        assert_eq!(Selection::choose(&[]), 0);
+        assert_eq!(
+            Selection::choose(&[c(f64::INFINITY, 0.0), c(1.0, 0.0)], 1000),
+            1
+        );
+        assert_eq!(Selection::choose(&[rule], 1000), 0);
+        assert_eq!(Selection::choose(&[], 1000), 0);
         // With patches: a candidate the patches put well below the rule, and the vertices
         // below it too, is taken even inside the vertices' margin; the best patch score of
         // such; where the vertices do not agree, the vertices' choice.
@@ -1121,21 +1168,41 @@ mod tests {
             ..c(score, t)
         };
         let rule = p(1.0, 0.0, 1.0, 0.0);
-        assert_eq!(Selection::choose(&[rule, p(0.98, -1.5, 0.9, -3.0)]), 1);
         assert_eq!(
-            Selection::choose(&[rule, p(0.98, -1.5, 0.9, -3.0), p(0.99, -1.2, 0.8, -2.5)]),
+            Selection::choose(&[rule, p(0.98, -1.5, 0.9, -3.0)], 1000),
+            1
+        );
+        assert_eq!(
+            Selection::choose(
+                &[rule, p(0.98, -1.5, 0.9, -3.0), p(0.99, -1.2, 0.8, -2.5)],
+                1000
+            ),
             2
         );
         // Patches not significant, or the vertices against: the vertices' rule.
-        assert_eq!(Selection::choose(&[rule, p(0.98, -1.5, 0.9, -1.5)]), 0);
-        assert_eq!(Selection::choose(&[rule, p(1.02, 0.5, 0.8, -9.0)]), 0);
         assert_eq!(
-            Selection::choose(&[rule, p(1.02, 0.5, 0.8, -9.0), p(0.9, -4.0, 1.1, 3.0)]),
+            Selection::choose(&[rule, p(0.98, -1.5, 0.9, -1.5)], 1000),
+            0
+        );
+        assert_eq!(Selection::choose(&[rule, p(1.02, 0.5, 0.8, -9.0)], 1000), 0);
+        assert_eq!(
+            Selection::choose(
+                &[rule, p(1.02, 0.5, 0.8, -9.0), p(0.9, -4.0, 1.1, 3.0)],
+                1000
+            ),
             2
         );
         // The rule's patch run failed: the vertices' rule.
+        // Few held out: a candidate needs three standard errors.
+        let rule = c(1.0, 0.0);
+        assert_eq!(Selection::choose(&[rule, c(0.8, -2.5)], 1000), 1);
+        assert_eq!(Selection::choose(&[rule, c(0.8, -2.5)], HOLDOUT_FEW - 1), 0);
+        assert_eq!(Selection::choose(&[rule, c(0.8, -3.5)], HOLDOUT_FEW - 1), 1);
         let failed = p(1.0, 0.0, f64::INFINITY, 0.0);
-        assert_eq!(Selection::choose(&[failed, p(0.98, -1.5, 0.9, -3.0)]), 0);
+        assert_eq!(
+            Selection::choose(&[failed, p(0.98, -1.5, 0.9, -3.0)], 1000),
+            0
+        );
     }
 
     #[test]

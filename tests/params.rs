@@ -44,8 +44,19 @@ fn assert_kept_bit_for_bit(out: &Mesh, input: &Mesh, moved: &[bool], kept: usize
     assert!((0..moved.len()).all(|v| !moved[v] || !at_input(v)));
 }
 
-/// The default run on `problem`.
+/// The rule's run on `problem` (the default but for the hold-out check).
 fn run_default(problem: &Problem) -> tvdenoise::denoise::Denoised {
+    // The rule's run: these tests are of the rule and its restarts. The hold-out check after
+    // it, which may take another α and r, is tested in tests/holdout.rs.
+    let opts = tvdenoise::denoise::DenoiseOptions {
+        holdout: false,
+        ..Default::default()
+    };
+    tvdenoise::denoise::run(problem, &opts, None, &mut |_| {}).expect("run")
+}
+
+/// The default run, the hold-out check included.
+fn run_checked(problem: &Problem) -> tvdenoise::denoise::Denoised {
     let opts = tvdenoise::denoise::DenoiseOptions::default();
     tvdenoise::denoise::run(problem, &opts, None, &mut |_| {}).expect("run")
 }
@@ -1357,6 +1368,13 @@ fn a_coarse_noisy_torus_reads_its_noise_past_the_bend_and_comes_out_better_than_
         assert!(
             after < 0.8 * before,
             "seed {seed}: {before:.2}° -> {after:.2}°"
+        );
+        // With the hold-out check (in folds, on 160 vertices) it stays better than its input.
+        let checked = msae_deg(run_checked(&problem), &input, &clean);
+        eprintln!("coarse torus seed {seed}: checked {checked:.2}°");
+        assert!(
+            checked < before,
+            "seed {seed}: {before:.2}° -> {checked:.2}°"
         );
     }
     // On a fine noisy surface the detrended reading is the higher, and α reads as before.

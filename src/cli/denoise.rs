@@ -64,11 +64,13 @@ pub struct MethodArgs {
     /// one more. Not in the paper; 1 is the paper's single pass. See README "Parameters".
     #[arg(long, default_value_t = tvdenoise::denoise::PASSES)]
     pub passes: usize,
-    /// Skip the hold-out check of the estimated alpha and r: by default, on meshes of 800
-    /// vertices (1,600 under impulsive noise, smooth shapes only) to 150k faces, the rule's
+    /// Skip the hold-out check of the estimated alpha and r: by default, on meshes of 32
+    /// vertices (400 under impulsive noise, smooth shapes only) to 150k faces, the rule's
     /// alpha and r and their neighbours on a grid are scored by how well they predict
-    /// vertices held out of the input, and one that predicts them clearly better is taken
-    /// (eight or nine more runs). See README "The hold-out check".
+    /// vertices held out of the input (and, on smooth shapes under Gaussian noise, the face
+    /// normals of patches held out), and one that predicts them clearly better is taken
+    /// (eight or nine more runs per held-out mesh; small meshes hold out in several). See
+    /// README "The hold-out check".
     #[arg(long = "no-holdout")]
     pub no_holdout: bool,
 }
@@ -371,9 +373,15 @@ fn print_summary(s: &Summary) {
     if let Some(h) = &r.holdout {
         let rule = h.candidates[0];
         let c = h.candidates[h.chosen];
+        let patches = if h.patches > 0 {
+            format!(" and {} patches", h.patches)
+        } else {
+            String::new()
+        };
         println!(
-            "hold-out check: {} vertices held out with noise {:.3} of the edge length, {} candidates in {:.2} s: {}",
+            "hold-out check: {} vertices in {} fold(s){patches} held out with noise {:.3} of the edge length, {} candidates in {:.2} s: {}",
             h.held_out,
+            h.folds,
             h.sigma,
             h.candidates.len(),
             h.seconds,
