@@ -53,6 +53,9 @@ fn on_fandisk_the_check_keeps_the_rules_output_bit_for_bit() {
         if let Some(h) = h {
             assert_eq!(h.chosen, 0, "{file}: {h:?}");
             assert!(h.held_out > 0 && h.candidates.len() > 1);
+            // A shape of planes holds out no patches: their filling would round the creases.
+            assert_eq!(h.patches, 0, "{file}");
+            assert!(h.candidates.iter().all(|c| c.patch_score.is_none()));
         }
         let rule = denoise(&problem, false);
         assert!(rule.report.holdout.is_none());
@@ -108,6 +111,36 @@ fn a_thin_torus_under_isotropic_noise_gets_heavier_smoothing_and_comes_out_bette
 }
 
 #[test]
+fn on_a_bumpy_sphere_the_patches_take_a_candidate_the_vertices_alone_would_not() {
+    // 12k faces, isotropic σ = 0.3: the candidate the patches take scores within the
+    // vertices' margin (0.977 of the rule's), so the vertices alone keep the rule's 11.54°.
+    let clean = generate::bumpy_sphere(32, 0.03, 12.0);
+    let input = noisy(&clean, 0.3, NoiseMode::Isotropic, 0.1, 37);
+    let problem = Problem::new(&input, "bumpy sphere").expect("prepare");
+    let rule = denoise(&problem, false);
+    let checked = denoise(&problem, true);
+    let h = checked.report.holdout.clone().expect("the check ran");
+    assert_eq!(h.mode, Mode::Gaussian);
+    assert!(h.patches >= tvdenoise::holdout::PATCH_TARGET, "{h:?}");
+    assert_ne!(h.chosen, 0, "{h:?}");
+    let (c, r) = (h.candidates[h.chosen], h.candidates[0]);
+    assert!(
+        c.score > r.score * (1.0 - tvdenoise::holdout::HOLDOUT_MARGIN),
+        "{h:?}"
+    );
+    assert!(
+        c.patch_t.expect("patch t") < -tvdenoise::holdout::PATCH_T,
+        "{h:?}"
+    );
+    let (a, b) = (
+        msae_deg(rule, &input, &clean),
+        msae_deg(checked, &input, &clean),
+    );
+    eprintln!("bumpy sphere, isotropic σ = 0.3: rule {a:.3}°, checked {b:.3}°");
+    assert!(b < 0.92 * a, "checked {b:.3}° against the rule's {a:.3}°");
+}
+
+#[test]
 fn a_coarse_sphere_is_checked_in_folds_and_comes_out_better() {
     // 300 faces, σ = 0.2 along the normals: one fold would hold out 19 vertices, too few to
     // tell the candidates apart; the folds hold out nearly all of them once.
@@ -136,12 +169,20 @@ fn the_check_runs_only_with_both_parameters_estimated_on_meshes_it_can_read() {
     let input = noisy(&clean, 0.2, NoiseMode::Normal, 1.0, 1);
     let problem = Problem::new(&input, "sphere").expect("prepare");
     let opts = DenoiseOptions::default();
-    // 1.5k vertices: checked under Gaussian noise.
+    // 1.5k vertices: checked under Gaussian noise, a smooth shape, with patches too.
     assert!(input.positions.len() >= HOLDOUT_MIN_VERTICES);
     assert_eq!(
         tvdenoise::holdout::applies(&problem, &opts),
         Some(Mode::Gaussian)
     );
+    let checked = run(&problem, &opts, None, &mut |_| {}).expect("denoise");
+    let h = checked.report.holdout.expect("the check ran");
+    assert!(problem.estimate.flatness < tvdenoise::holdout::PATCH_MAX_FLATNESS);
+    assert!(h.patches > 0, "{h:?}");
+    assert!(h
+        .candidates
+        .iter()
+        .all(|c| c.patch_score.is_some_and(f64::is_finite) && c.patch_t.is_some()));
     for given in [
         DenoiseOptions {
             alpha: Some(100.0),

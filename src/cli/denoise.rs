@@ -394,12 +394,16 @@ fn print_summary(s: &Summary) {
                 )
             } else {
                 format!(
-                    "alpha = {:.4}, r = {:.4} taken over the rule's {:.4}, {:.4} (score {:.3} of the rule's)",
+                    "alpha = {:.4}, r = {:.4} taken over the rule's {:.4}, {:.4} (score {:.3} of the rule's{})",
                     c.alpha,
                     c.r,
                     rule.alpha,
                     rule.r,
-                    c.score / rule.score
+                    c.score / rule.score,
+                    match (c.patch_score, rule.patch_score) {
+                        (Some(a), Some(b)) => format!(", patches {:.3}", a / b),
+                        _ => String::new(),
+                    }
                 )
             }
         );
