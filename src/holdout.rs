@@ -45,16 +45,17 @@
 //! check took).
 //!
 //! **Patches.** A vertex's position says little of its faces' normals, which the mean angle
-//! measures: on the 20 Gaussian inputs made from the meshes outside, the vertices' scores
-//! ranked the candidates with a mean Spearman correlation of 0.88 to their MSAE. On smooth
-//! shapes ([`PATCH_MAX_FLATNESS`]) under Gaussian noise the check also holds out patches — a
-//! vertex and its neighbours, filled from the vertices around them plus fresh noise
-//! ([`hold_out_patches`]) — and scores the squared distance of the centre's faces' output
-//! normals from their input normals ([`normal_errors`]): those normals never saw any noise
-//! the input normals carry, so that is the error against the clean normals plus a constant,
-//! as above, but of normals (correlation 0.965). A candidate the patches put [`PATCH_T`]
-//! standard errors below the rule, and the vertices [`PATCH_AGREE_T`] below too, is taken
-//! first (bone, σ = 0.3: 6.13° → 4.72°, the oracle's 4.72°).
+//! measures: on 16 Gaussian inputs made from smooth meshes outside `../shared/data`, the
+//! vertices' scores ranked the candidates with a mean Spearman correlation of 0.87 to their
+//! MSAE (bunny's six in `../shared/data`: 0.71). On smooth shapes ([`PATCH_MAX_FLATNESS`])
+//! under Gaussian noise the check also holds out patches — a vertex and its neighbours, filled
+//! from the vertices around them plus fresh noise ([`hold_out_patches`]) — and scores the
+//! squared distance of the centre's faces' output normals from their input normals
+//! ([`normal_errors`]): those normals never saw any noise the input normals carry, so that is
+//! the error against the clean normals plus a constant, as above, but of normals (correlation
+//! 0.97 on both). A candidate the patches put [`PATCH_T`] standard errors below the rule, and
+//! the vertices [`PATCH_AGREE_T`] below too, is taken first (bone, σ = 0.3: 6.13° → 4.72°, the
+//! oracle's 4.72°).
 
 use crate::denoise::{DenoiseOptions, Problem};
 use crate::error::Result;
