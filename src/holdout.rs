@@ -406,8 +406,9 @@ fn take_folds(
 /// takes away the bend and the bumps) is over [`crate::params::IMPULSE_CANDIDATE_FACTOR`]
 /// times the median read as moved; up to one in [`IMPULSE_HOLDOUT_SHARE`] of the others, none
 /// of them neighbours nor beside a moved one, is moved along its normal, up or down at random,
-/// by its mean edge length times the moved ones' root mean square offset. Returns that level
-/// too; `None` where no vertex reads moved.
+/// by its mean edge length times the moved ones' root mean square offset, in `folds`
+/// disjoint folds (as [`hold_out`]). Returns that level too; `None` where no vertex reads
+/// moved.
 ///
 /// The impulses are all of one size: drawn from a Gaussian, most were too small to tell the
 /// candidates apart, and the scores' paired differences stood 1.8–2.3 standard errors off
