@@ -599,12 +599,19 @@ pub fn run(
     };
     let gpu = gpu.or(owned.as_ref());
     let rule = run_rule(problem, opts, gpu, progress)?;
+    // The candidates run on the CPU whatever the backend, in parallel: the check chooses the
+    // same α and r on both backends (given the same rule's α and r), and on lavapipe, which
+    // runs one candidate at a time, bone (3k faces, 81 runs) took 39 s of checking.
+    let check_opts = DenoiseOptions {
+        backend: Backend::Cpu,
+        ..opts.clone()
+    };
     let candidate_run = |p: &Problem, o: &DenoiseOptions| -> Result<Vec<V3>> {
-        Ok(run_rule(p, o, gpu, &mut |_| {})?.positions)
+        Ok(run_rule(p, o, None, &mut |_| {})?.positions)
     };
     let Some(selection) = crate::holdout::select(
         problem,
-        opts,
+        &check_opts,
         rule.report.alpha,
         rule.report.r,
         mode,

@@ -803,9 +803,10 @@ fn paired_t(errors: &[f64], rule: &[f64]) -> f64 {
 /// meshes), and under Gaussian noise on smooth shapes patches too ([`hold_out_patches`]),
 /// denoises every held-out mesh at every candidate of the mode's grid around `alpha` and `r`
 /// (the rule's, after its restarts), each with `opts` but those, and scores them. `run`
-/// denoises a problem with given options (the caller's device goes with it). A candidate
-/// whose run fails scores infinity. `None` where nothing can be held out (no vertex reads
-/// moved under impulsive noise) or a held-out mesh cannot be prepared.
+/// denoises a problem with given options ([`crate::denoise::run`] runs the candidates on the
+/// CPU, in parallel, whatever its backend). A candidate whose run fails scores infinity. `None`
+/// where nothing can be held out (no vertex reads moved under impulsive noise) or a held-out
+/// mesh cannot be prepared.
 pub fn select(
     problem: &Problem,
     opts: &DenoiseOptions,
