@@ -285,6 +285,16 @@ fn star(
     })
 }
 
+/// `0..n` in a random order drawn from `rng` (Fisher-Yates).
+fn shuffled(n: usize, rng: &mut crate::noise::Rng) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
+        let j = rng.below(i as u64 + 1) as usize;
+        order.swap(i, j);
+    }
+    order
+}
+
 /// Takes vertices in a seeded random order, each one not `blocked` with neighbours, up to
 /// `max`; blocks its neighbours; `place` says where it goes. Returns the positions and the
 /// vertices taken (ascending).
@@ -299,11 +309,7 @@ fn take_vertices(
 ) -> HeldOut {
     let n = positions.len();
     let mut rng = crate::noise::Rng::new(seed);
-    let mut order: Vec<usize> = (0..n).collect();
-    for i in (1..n).rev() {
-        let j = rng.below(i as u64 + 1) as usize;
-        order.swap(i, j);
-    }
+    let order = shuffled(n, &mut rng);
     let mut vertices = Vec::with_capacity(max + 1);
     let mut out = positions.to_vec();
     for v in order {
@@ -517,11 +523,7 @@ pub fn hold_out_patches(
             break;
         }
         let mut rng = crate::noise::Rng::new(seed.wrapping_add(fold as u64));
-        let mut order: Vec<usize> = (0..n).collect();
-        for i in (1..n).rev() {
-            let j = rng.below(i as u64 + 1) as usize;
-            order.swap(i, j);
-        }
+        let order = shuffled(n, &mut rng);
         let mut blocked = vec![false; n];
         let (mut seen, mut stamp) = (vec![0u32; n], 0u32);
         let mut pos = positions.to_vec();
