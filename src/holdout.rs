@@ -56,6 +56,11 @@
 //! 0.97 on both). A candidate the patches put [`PATCH_T`] standard errors below the rule, and
 //! the vertices [`PATCH_AGREE_T`] below too, is taken first (bone, σ = 0.3: 6.13° → 4.72°, the
 //! oracle's 4.72°).
+//!
+//! **Rounds.** Under Gaussian noise, where the grid takes another candidate, the grid is run
+//! again around it and scored against it, up to [`HOLDOUT_ROUNDS`] rounds: on coarse shapes
+//! the oracle lay past the grid's corner (a 160-face torus under σ = 0.2: 14.39° after one
+//! round, 7.11° after three).
 
 use crate::denoise::{DenoiseOptions, Problem};
 use crate::error::Result;
@@ -110,8 +115,12 @@ pub const IMPULSE_HOLDOUT_SHARE: usize = 32;
 pub const IMPULSE_HOLDOUT_MIN_VERTICES: usize = 400;
 
 /// Under impulsive noise meshes with fewer vertices hold out in several folds (at most
-/// [`HOLDOUT_MAX_FOLDS`]), until the folds give about 50 impulses.
-pub const IMPULSE_HOLDOUT_FOLD_VERTICES: usize = 1600;
+/// [`HOLDOUT_MAX_FOLDS`]), until the folds give about 200 impulses. At 1,600 (about 50) the
+/// 3k-face bone with 20% moved held out 58, too few for its best candidate to stand out
+/// (t = −1.5, 3.70° kept; held out in 4 folds, 2.54°, oracle 2.37°). Measured on the impulsive
+/// inputs outside and the bumpy and other generated shapes: 8 outputs better, 3 worse (bone
+/// with 10% moved, 1.09° → 1.27°).
+pub const IMPULSE_HOLDOUT_FOLD_VERTICES: usize = 6400;
 
 /// How many folds a mesh of `n` vertices holds out in, where one fold suffices from
 /// `fold_vertices` up.
@@ -164,6 +173,15 @@ pub const HOLDOUT_FEW: usize = 100;
 /// 8 worse than their input, the geometric mean of output over input 0.3884× against
 /// 0.3835×.
 pub const HOLDOUT_T_FEW: f64 = 3.0;
+
+/// Rounds of the grid at most, under Gaussian noise: where a round takes another candidate
+/// than its base, the next round runs the grid around that one, scored against it (the
+/// candidates scored already are not run again). The oracle's α and r lay past the grid's
+/// corner on coarse shapes: on the 170 coarse shapes 13 outputs changed with 3 rounds, 11
+/// better (a torus of 160 faces under σ = 0.2 along the normals, 14.39° → 7.11°; input
+/// 19.88°). Under impulsive noise a second round made 5 of 6 outputs it changed worse (a
+/// bumpy sphere with 10% moved by a whole edge, 2.77° → 3.43°), so there is one.
+pub const HOLDOUT_ROUNDS: usize = 3;
 
 /// Meshes with more faces are not checked: the candidates' runs cost nine times the
 /// denoising. The rule was fitted on meshes of 13k–269k faces, where it is within 6% of the
@@ -696,6 +714,9 @@ pub struct Candidate {
     /// rule's; `None` where no patches were held out ([`PATCH_MAX_FLATNESS`]).
     pub patch_score: Option<f64>,
     pub patch_t: Option<f64>,
+    /// The round it was scored in ([`HOLDOUT_ROUNDS`]); its `t` and `patch_t` are against
+    /// that round's base (the rule's candidate, then the one the round before chose).
+    pub round: usize,
 }
 
 /// What the hold-out check did, for the report.
@@ -713,6 +734,8 @@ pub struct Selection {
     /// ([`IMPULSE_HOLDOUT_FOLD_VERTICES`] under impulsive noise).
     pub folds: usize,
     /// The mode's grid at the rule's α and r, with their scores; the first is the rule's.
+    /// Then each later round's ([`HOLDOUT_ROUNDS`]): the grid around the candidate the round
+    /// before chose, that one left out (it is listed in its own round).
     pub candidates: Vec<Candidate>,
     /// The candidate the scores chose (0: the rule's).
     pub chosen: usize,
@@ -804,7 +827,9 @@ fn paired_t(errors: &[f64], rule: &[f64]) -> f64 {
 /// Runs the check in `mode`: holds out vertices of `problem`'s input (in [`folds`] on small
 /// meshes), and under Gaussian noise on smooth shapes patches too ([`hold_out_patches`]),
 /// denoises every held-out mesh at every candidate of the mode's grid around `alpha` and `r`
-/// (the rule's, after its restarts), each with `opts` but those, and scores them. `run`
+/// (the rule's, after its restarts), each with `opts` but those, and scores them; under
+/// Gaussian noise, where a candidate is taken, the grid around it is run too, up to
+/// [`HOLDOUT_ROUNDS`] rounds. `run`
 /// denoises a problem with given options ([`crate::denoise::run`] runs the candidates on the
 /// CPU, in parallel, whatever its backend). A candidate whose run fails scores infinity. `None`
 /// where nothing can be held out (no vertex reads moved under impulsive noise) or a held-out
@@ -891,38 +916,47 @@ pub fn select(
         };
         meshes.push((p, scored));
     }
-    // Every (candidate, held-out mesh) pair.
-    let pairs: Vec<(usize, usize)> = (0..grid.len())
-        .flat_map(|c| (0..meshes.len()).map(move |m| (c, m)))
-        .collect();
-    let evaluate = |&(c, m): &(usize, usize)| -> Option<Vec<f64>> {
-        let (fa, fr) = grid[c];
-        let o = DenoiseOptions {
-            alpha: Some(alpha * fa),
-            r: Some(r * fr),
-            ..opts.clone()
-        };
-        let (held, scored) = &meshes[m];
-        run(held, &o).ok().map(|out| match scored {
-            Scored::Vertices(v) => errors(v, &out, &problem.positions),
-            Scored::Patches(p) => normal_errors(p, &problem.faces, &out, &problem.geometry.normals),
-        })
-    };
-    let per_pair: Vec<Option<Vec<f64>>> = if opts.backend == crate::denoise::Backend::Cpu {
-        use rayon::prelude::*;
-        pairs.par_iter().map(evaluate).collect()
-    } else {
-        pairs.iter().map(evaluate).collect()
-    };
     let is_patch: Vec<bool> = meshes
         .iter()
         .map(|(_, s)| matches!(s, Scored::Patches(_)))
         .collect();
-    drop(meshes);
+    // Runs candidates, given as factors on `alpha` and `r`, on every held-out mesh: for each,
+    // its errors on each held-out mesh in order, `None` where that run failed.
+    let evaluate = |factors: &[(f64, f64)]| -> Vec<Vec<Option<Vec<f64>>>> {
+        let pairs: Vec<(usize, usize)> = (0..factors.len())
+            .flat_map(|c| (0..meshes.len()).map(move |m| (c, m)))
+            .collect();
+        let one = |&(c, m): &(usize, usize)| -> Option<Vec<f64>> {
+            let (fa, fr) = factors[c];
+            let o = DenoiseOptions {
+                alpha: Some(alpha * fa),
+                r: Some(r * fr),
+                ..opts.clone()
+            };
+            let (held, scored) = &meshes[m];
+            run(held, &o).ok().map(|out| match scored {
+                Scored::Vertices(v) => errors(v, &out, &problem.positions),
+                Scored::Patches(p) => {
+                    normal_errors(p, &problem.faces, &out, &problem.geometry.normals)
+                }
+            })
+        };
+        let flat: Vec<Option<Vec<f64>>> = if opts.backend == crate::denoise::Backend::Cpu {
+            use rayon::prelude::*;
+            pairs.par_iter().map(one).collect()
+        } else {
+            pairs.iter().map(one).collect()
+        };
+        let mut rows = Vec::with_capacity(factors.len());
+        let mut it = flat.into_iter();
+        for _ in 0..factors.len() {
+            rows.push(it.by_ref().take(meshes.len()).collect());
+        }
+        rows
+    };
     // A candidate's errors of one kind: its held-out meshes' of that kind, in order; `None`
     // where one of those runs failed.
-    let gather = |c: usize, patch: bool| -> Option<Vec<f64>> {
-        let row = &per_pair[c * is_patch.len()..(c + 1) * is_patch.len()];
+    let gather = |row: &[Option<Vec<f64>>], patch: bool| -> Option<Vec<f64>> {
         row.iter()
             .zip(&is_patch)
             .filter(|(_, &p)| p == patch)
@@ -931,34 +965,86 @@ pub fn select(
                 Some(all)
             })
     };
-    let score = |e: &Option<Vec<f64>>, rule: &[f64]| match e {
-        Some(e) if !e.is_empty() => (e.iter().sum::<f64>() / e.len() as f64, paired_t(e, rule)),
+    let score = |e: &Option<Vec<f64>>, base: &[f64]| match e {
+        Some(e) if !e.is_empty() => (e.iter().sum::<f64>() / e.len() as f64, paired_t(e, base)),
         _ => (f64::INFINITY, 0.0),
     };
-    let rule = gather(0, false).unwrap_or_default();
-    let rule_patch = gather(0, true).unwrap_or_default();
-    let candidates: Vec<Candidate> = grid
-        .iter()
-        .enumerate()
-        .map(|(c, &(fa, fr))| {
-            let (score_v, t) = score(&gather(c, false), &rule);
-            let (patch_score, patch_t) = if patches > 0 {
-                let (s, t) = score(&gather(c, true), &rule_patch);
-                (Some(s), Some(t))
-            } else {
-                (None, None)
-            };
-            Candidate {
-                alpha: alpha * fa,
-                r: r * fr,
-                score: score_v,
-                t,
-                patch_score,
-                patch_t,
-            }
-        })
-        .collect();
-    let chosen = Selection::choose(&candidates, held_out);
+    // Every candidate scored, with its factors and errors (vertices', patches').
+    struct CandidateErrors {
+        factors: (f64, f64),
+        vertices: Option<Vec<f64>>,
+        patches: Option<Vec<f64>>,
+    }
+    let mut scored: Vec<CandidateErrors> = Vec::new();
+    let mut candidates: Vec<Candidate> = Vec::new();
+    // The round's base: the rule's candidate, then the one the last round chose.
+    let mut base = 0usize;
+    let mut chosen = 0usize;
+    let rounds = match mode {
+        Mode::Gaussian => HOLDOUT_ROUNDS,
+        Mode::Impulsive => 1,
+    };
+    for round in 0..rounds {
+        let (ba, br) = scored.get(base).map_or((1.0, 1.0), |s| s.factors);
+        // The grid around the base; the candidates scored already are scored again against
+        // the new base, not run again.
+        let around: Vec<(f64, f64)> = grid.iter().map(|&(fa, fr)| (ba * fa, br * fr)).collect();
+        let same = |a: (f64, f64), b: (f64, f64)| {
+            ((a.0 / b.0).ln().abs() < 1e-9) && ((a.1 / b.1).ln().abs() < 1e-9)
+        };
+        let fresh: Vec<(f64, f64)> = around
+            .iter()
+            .copied()
+            .filter(|&f| !scored.iter().any(|s| same(s.factors, f)))
+            .collect();
+        for (f, row) in fresh.iter().zip(evaluate(&fresh)) {
+            scored.push(CandidateErrors {
+                factors: *f,
+                vertices: gather(&row, false),
+                patches: gather(&row, true),
+            });
+        }
+        let index: Vec<usize> = around
+            .iter()
+            .filter_map(|&f| scored.iter().position(|s| same(s.factors, f)))
+            .collect();
+        let base_v = scored[index[0]].vertices.clone().unwrap_or_default();
+        let base_p = scored[index[0]].patches.clone().unwrap_or_default();
+        let round_candidates: Vec<Candidate> = index
+            .iter()
+            .map(|&i| {
+                let s = &scored[i];
+                let (score_v, t) = score(&s.vertices, &base_v);
+                let (patch_score, patch_t) = if patches > 0 {
+                    let (ps, pt) = score(&s.patches, &base_p);
+                    (Some(ps), Some(pt))
+                } else {
+                    (None, None)
+                };
+                Candidate {
+                    alpha: alpha * s.factors.0,
+                    r: r * s.factors.1,
+                    score: score_v,
+                    t,
+                    patch_score,
+                    patch_t,
+                    round,
+                }
+            })
+            .collect();
+        let local = Selection::choose(&round_candidates, held_out);
+        // The report lists every round's candidates but its base (the one the round before
+        // chose, listed there).
+        let offset = candidates.len();
+        let skip = if round == 0 { 0 } else { 1 };
+        candidates.extend(round_candidates.iter().skip(skip).copied());
+        if local == 0 {
+            break;
+        }
+        chosen = offset + local - skip;
+        base = index[local];
+    }
+    drop(meshes);
     Ok(Some(Selection {
         mode,
         sigma,
@@ -1136,6 +1222,7 @@ mod tests {
             t,
             patch_score: None,
             patch_t: None,
+            round: 0,
         };
         let rule = c(1.0, 0.0);
         // Under the margin and significant: taken; the best of several such.

@@ -215,3 +215,47 @@ fn the_check_runs_only_with_both_parameters_estimated_on_meshes_it_can_read() {
     assert!(problem.estimate.flatness >= 0.5);
     assert_eq!(tvdenoise::holdout::applies(&problem, &opts), None);
 }
+
+#[test]
+fn a_coarse_torus_takes_a_later_round_and_comes_out_better_than_the_first_rounds_choice() {
+    // 160 faces, σ = 0.2 along the normals: the first round takes the grid's corner, α and
+    // r / 16 (14.39°); the grid around that one takes a quarter of its α (7.45°), and the
+    // third round half of that (7.11°).
+    let clean = generate::torus(20, 8, 0.4);
+    let input = noisy(&clean, 0.2, NoiseMode::Normal, 1.0, 11);
+    let problem = Problem::new(&input, "coarse torus").expect("prepare");
+    let checked = denoise(&problem, true);
+    let h = checked.report.holdout.clone().expect("the check ran");
+    assert_eq!(h.mode, Mode::Gaussian);
+    let taken = h.candidates[h.chosen];
+    assert!(taken.round >= 1, "{h:?}");
+    // What the first round alone would have taken, run on the input.
+    let first: Vec<_> = h
+        .candidates
+        .iter()
+        .copied()
+        .filter(|c| c.round == 0)
+        .collect();
+    let i = tvdenoise::holdout::Selection::choose(&first, h.held_out);
+    assert_ne!(i, 0, "{h:?}");
+    let first_round = run(
+        &problem,
+        &DenoiseOptions {
+            alpha: Some(first[i].alpha),
+            r: Some(first[i].r),
+            ..DenoiseOptions::default()
+        },
+        None,
+        &mut |_| {},
+    )
+    .expect("denoise");
+    let (a, b) = (
+        msae_deg(first_round, &input, &clean),
+        msae_deg(checked, &input, &clean),
+    );
+    eprintln!("coarse torus, σ = 0.2: first round {a:.3}°, checked {b:.3}°");
+    assert!(
+        b < 0.8 * a,
+        "checked {b:.3}° against the first round's {a:.3}°"
+    );
+}
