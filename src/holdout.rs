@@ -59,7 +59,7 @@
 //!
 //! **Rounds.** Under Gaussian noise, where the grid takes another candidate, the grid is run
 //! again around it and scored against it, up to [`HOLDOUT_ROUNDS`] rounds: on coarse shapes
-//! the oracle lay past the grid's corner (a 160-face torus under σ = 0.2: 14.39° after one
+//! the oracle lay past the grid's corner (a 320-face torus under σ = 0.2: 14.39° after one
 //! round, 7.11° after three).
 
 use crate::denoise::{DenoiseOptions, Problem};
@@ -177,10 +177,11 @@ pub const HOLDOUT_T_FEW: f64 = 3.0;
 /// Rounds of the grid at most, under Gaussian noise: where a round takes another candidate
 /// than its base, the next round runs the grid around that one, scored against it (the
 /// candidates scored already are not run again). The oracle's α and r lay past the grid's
-/// corner on coarse shapes: on the 170 coarse shapes 13 outputs changed with 3 rounds, 11
-/// better (a torus of 160 faces under σ = 0.2 along the normals, 14.39° → 7.11°; input
-/// 19.88°). Under impulsive noise a second round made 5 of 6 outputs it changed worse (a
-/// bumpy sphere with 10% moved by a whole edge, 2.77° → 3.43°), so there is one.
+/// corner on coarse shapes: on the 170 coarse shapes 11 outputs changed with 3 rounds, 9
+/// better (a torus of 320 faces under σ = 0.2 along the normals, 14.39° → 7.11°; input
+/// 19.88°); 2 rounds left 4 of those short of where 3 took them. Under impulsive noise a
+/// second round made 5 of the 6 generated outputs it changed worse (a bumpy sphere with 10%
+/// moved by a whole edge, 2.77° → 3.43°), so there is one.
 pub const HOLDOUT_ROUNDS: usize = 3;
 
 /// Meshes with more faces are not checked: the candidates' runs cost nine times the

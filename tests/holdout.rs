@@ -218,7 +218,7 @@ fn the_check_runs_only_with_both_parameters_estimated_on_meshes_it_can_read() {
 
 #[test]
 fn a_coarse_torus_takes_a_later_round_and_comes_out_better_than_the_first_rounds_choice() {
-    // 160 faces, σ = 0.2 along the normals: the first round takes the grid's corner, α and
+    // 320 faces, σ = 0.2 along the normals: the first round takes the grid's corner, α and
     // r / 16 (14.39°); the grid around that one takes a quarter of its α (7.45°), and the
     // third round half of that (7.11°).
     let clean = generate::torus(20, 8, 0.4);
