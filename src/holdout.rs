@@ -31,7 +31,11 @@
 //! read ([`hold_out_impulses`]), and each candidate of [`IMPULSE_GRID`] scores the mean squared
 //! distance of those vertices' outputs from their input positions, which is their clean
 //! surface (bone, 3k faces, 5% of the vertices moved: 2.46° at the rule's α, 0.84° at the
-//! quarter the check took, oracle 0.60°).
+//! quarter the check took, oracle 0.60°). Each also scores the faces around those vertices:
+//! their vertices were all unmoved, so their input normals are the clean ones, and the mean
+//! squared distance of their output normals from those is the normal error itself. That
+//! score is the patches' (below), with a margin of its own ([`IMPULSE_PATCH_MARGIN`]): bone
+//! with 10% moved, 1.27° on the vertices' score, 1.09° on the faces' (oracle 0.92°).
 //!
 //! The score tracks the mean angle only roughly (scores within 2% of each other were up to
 //! 29% apart in MSAE on bunny), so the rule's candidate stays unless another scores under
@@ -135,7 +139,11 @@ pub fn folds(n: usize, fold_vertices: usize) -> usize {
 /// plain offsets, the check took another candidate on 8 and 6 of them were worse, up to 3.8×
 /// (a lens with 10% moved by a whole edge, 1.25° → 4.74°, at 4× α and t = −5.6); read on the
 /// detrended ones, 4 of 8 were worse (a bullet with 10% moved by an edge, 0.46° → 4.05°). It
-/// mended the CAD airplane (3.11° → 1.65° with 5% moved, oracle 1.53°).
+/// mended the CAD airplane (3.11° → 1.65° with 5% moved, oracle 1.53°). Scored on the
+/// held-out vertices' faces too ([`IMPULSE_PATCH_MARGIN`]), the airplane gained on 3 of its 4
+/// (with 10% moved 3.02° → 2.01°), but of the 19 generated CAD inputs it changed 14 were
+/// worse (a bullet with 10% moved by a whole edge 0.46° → 4.40°, a cube with 5% moved 0.05°
+/// → 0.74°).
 pub const IMPULSE_HOLDOUT_MAX_FLATNESS: f64 = 0.5;
 
 /// The candidates under impulsive noise, as factors on the rule's α and r; the first is the
@@ -656,6 +664,12 @@ pub const PATCH_TARGET: usize = 1000;
 /// the patches' paired differences below the rule's …
 pub const PATCH_T: f64 = 2.0;
 
+/// Under impulsive noise a candidate is taken on the patches' score (the held-out impulses'
+/// faces) only where that is under `1 −` this times the rule's. Without it, plain and
+/// jittered spheres of 6.9k faces with 30% moved took 4× α at 0.95× the rule's face score
+/// (1.63° → 2.62°, 1.85° → 2.89°); the candidates the faces took elsewhere scored 0.08–0.71×.
+pub const IMPULSE_PATCH_MARGIN: f64 = 0.1;
+
 /// … and its vertex score is this many below the rule's too. The patches' filling rounds
 /// detail as small as a patch, and the patches alone then prefer smoothing it away: on the
 /// 28 bumpy spheres under Gaussian noise that moved 14 outputs the wrong way (bumps three
@@ -712,7 +726,8 @@ pub struct Candidate {
     pub t: f64,
     /// The patches' score (mean squared distance of the held-out patches' output face
     /// normals from their input normals, [`normal_errors`]) and its paired t against the
-    /// rule's; `None` where no patches were held out ([`PATCH_MAX_FLATNESS`]).
+    /// rule's; `None` where no patches were held out ([`PATCH_MAX_FLATNESS`]). Under
+    /// impulsive noise, of the held-out vertices' faces.
     pub patch_score: Option<f64>,
     pub patch_t: Option<f64>,
     /// The round it was scored in ([`HOLDOUT_ROUNDS`]); its `t` and `patch_t` are against
@@ -729,7 +744,8 @@ pub struct Selection {
     pub sigma: f64,
     /// Vertices held out, in all the folds.
     pub held_out: usize,
-    /// Patches held out ([`hold_out_patches`]; 0 where none were).
+    /// Patches held out ([`hold_out_patches`]; 0 where none were). Under impulsive noise, the
+    /// held-out vertices, whose faces are scored on their normals as a patch's.
     pub patches: usize,
     /// Folds held out ([`folds`]): 1 from [`HOLDOUT_FOLD_VERTICES`] vertices up
     /// ([`IMPULSE_HOLDOUT_FOLD_VERTICES`] under impulsive noise).
@@ -760,6 +776,13 @@ impl Selection {
     /// [`PATCH_T`] standard errors, and whose vertex score is under it by [`PATCH_AGREE_T`],
     /// comes first: the best patch score of those.
     pub fn choose(candidates: &[Candidate], held_out: usize) -> usize {
+        Self::choose_with(candidates, held_out, 0.0)
+    }
+
+    /// [`Selection::choose`], where a candidate taken on the patches' score must score under
+    /// `1 − patch_margin` of the rule's patch score too ([`IMPULSE_PATCH_MARGIN`] under
+    /// impulsive noise).
+    pub fn choose_with(candidates: &[Candidate], held_out: usize, patch_margin: f64) -> usize {
         let Some(rule) = candidates.first() else {
             return 0;
         };
@@ -771,7 +794,7 @@ impl Selection {
                 .filter_map(|(i, c)| match (c.patch_score, c.patch_t) {
                     (Some(s), Some(t))
                         if s.is_finite()
-                            && s < rule_patch
+                            && s < rule_patch * (1.0 - patch_margin)
                             && t < -PATCH_T
                             && c.t < -PATCH_AGREE_T =>
                     {
@@ -895,16 +918,40 @@ pub fn select(
     };
     // Every held-out mesh: the vertices' folds, then the patches'. The check never fails a
     // run the rule could make: where a held-out mesh cannot be prepared, there is no check.
+    // A held-out mesh's vertices, and the patches whose normals are scored: under impulsive
+    // noise, each held-out vertex's faces (its neighbours unmoved, their input normals clean).
     enum Scored {
-        Vertices(Vec<u32>),
+        Vertices(Vec<u32>, Vec<Vec<u32>>),
         Patches(Vec<Vec<u32>>),
     }
+    let impulse_faces = mode == Mode::Impulsive;
+    let faces_of = |vertices: &[u32]| -> Vec<Vec<u32>> {
+        if !impulse_faces {
+            return Vec::new();
+        }
+        vertices
+            .iter()
+            .map(|&v| {
+                problem
+                    .topology
+                    .faces_of_vertex(v as usize)
+                    .iter()
+                    .copied()
+                    .filter(|&f| problem.geometry.areas[f as usize] > 0.0)
+                    .collect()
+            })
+            .collect()
+    };
     let mut meshes: Vec<(Problem, Scored)> = Vec::with_capacity(folds.len() + patch_folds.len());
     let held_out: usize = folds.iter().map(|h| h.vertices.len()).sum();
-    let patches: usize = patch_folds.iter().map(|p| p.patches.len()).sum();
+    let patches: usize = patch_folds.iter().map(|p| p.patches.len()).sum::<usize>()
+        + if impulse_faces { held_out } else { 0 };
     let prepared = folds
         .into_iter()
-        .map(|h| (h.positions, Scored::Vertices(h.vertices)))
+        .map(|h| {
+            let f = faces_of(&h.vertices);
+            (h.positions, Scored::Vertices(h.vertices, f))
+        })
         .chain(
             patch_folds
                 .into_iter()
@@ -917,17 +964,19 @@ pub fn select(
         };
         meshes.push((p, scored));
     }
-    let is_patch: Vec<bool> = meshes
+    let n_folds = meshes
         .iter()
-        .map(|(_, s)| matches!(s, Scored::Patches(_)))
-        .collect();
+        .filter(|(_, s)| matches!(s, Scored::Vertices(..)))
+        .count();
     // Runs candidates, given as factors on `alpha` and `r`, on every held-out mesh: for each,
-    // its errors on each held-out mesh in order, `None` where that run failed.
-    let evaluate = |factors: &[(f64, f64)]| -> Vec<Vec<Option<Vec<f64>>>> {
+    // its errors on each held-out mesh in order (the vertices', the patches' normals'), `None`
+    // where that run failed.
+    type Errors = Option<(Vec<f64>, Vec<f64>)>;
+    let evaluate = |factors: &[(f64, f64)]| -> Vec<Vec<Errors>> {
         let pairs: Vec<(usize, usize)> = (0..factors.len())
             .flat_map(|c| (0..meshes.len()).map(move |m| (c, m)))
             .collect();
-        let one = |&(c, m): &(usize, usize)| -> Option<Vec<f64>> {
+        let one = |&(c, m): &(usize, usize)| -> Errors {
             let (fa, fr) = factors[c];
             let o = DenoiseOptions {
                 alpha: Some(alpha * fa),
@@ -935,14 +984,16 @@ pub fn select(
                 ..opts.clone()
             };
             let (held, scored) = &meshes[m];
+            let normals = &problem.geometry.normals;
             run(held, &o).ok().map(|out| match scored {
-                Scored::Vertices(v) => errors(v, &out, &problem.positions),
-                Scored::Patches(p) => {
-                    normal_errors(p, &problem.faces, &out, &problem.geometry.normals)
-                }
+                Scored::Vertices(v, f) => (
+                    errors(v, &out, &problem.positions),
+                    normal_errors(f, &problem.faces, &out, normals),
+                ),
+                Scored::Patches(p) => (Vec::new(), normal_errors(p, &problem.faces, &out, normals)),
             })
         };
-        let flat: Vec<Option<Vec<f64>>> = if opts.backend == crate::denoise::Backend::Cpu {
+        let flat: Vec<Errors> = if opts.backend == crate::denoise::Backend::Cpu {
             use rayon::prelude::*;
             pairs.par_iter().map(one).collect()
         } else {
@@ -955,16 +1006,14 @@ pub fn select(
         }
         rows
     };
-    // A candidate's errors of one kind: its held-out meshes' of that kind, in order; `None`
-    // where one of those runs failed.
-    let gather = |row: &[Option<Vec<f64>>], patch: bool| -> Option<Vec<f64>> {
-        row.iter()
-            .zip(&is_patch)
-            .filter(|(_, &p)| p == patch)
-            .try_fold(Vec::new(), |mut all, (e, _)| {
-                all.extend_from_slice(e.as_ref()?);
-                Some(all)
-            })
+    // A candidate's errors of one kind (the vertices' or the patches'), over all its held-out
+    // meshes in order; `None` where one of those runs failed.
+    let gather = |row: &[Errors], patch: bool| -> Option<Vec<f64>> {
+        row.iter().try_fold(Vec::new(), |mut all, e| {
+            let (v, p) = e.as_ref()?;
+            all.extend_from_slice(if patch { p } else { v });
+            Some(all)
+        })
     };
     let score = |e: &Option<Vec<f64>>, base: &[f64]| match e {
         Some(e) if !e.is_empty() => (e.iter().sum::<f64>() / e.len() as f64, paired_t(e, base)),
@@ -1033,7 +1082,11 @@ pub fn select(
                 }
             })
             .collect();
-        let local = Selection::choose(&round_candidates, held_out);
+        let patch_margin = match mode {
+            Mode::Gaussian => 0.0,
+            Mode::Impulsive => IMPULSE_PATCH_MARGIN,
+        };
+        let local = Selection::choose_with(&round_candidates, held_out, patch_margin);
         // The report lists every round's candidates but its base (the one the round before
         // chose, listed there).
         let offset = candidates.len();
@@ -1050,7 +1103,7 @@ pub fn select(
         mode,
         sigma,
         held_out,
-        folds: is_patch.iter().filter(|&&p| !p).count(),
+        folds: n_folds,
         patches,
         candidates,
         chosen,
@@ -1270,6 +1323,18 @@ mod tests {
                 &[rule, p(0.98, -1.5, 0.9, -3.0), p(0.99, -1.2, 0.8, -2.5)],
                 1000
             ),
+            2
+        );
+        // With a patch margin (impulsive noise): a patch score inside it is not enough, and
+        // the vertices' rule decides.
+        let inside = p(0.98, -1.5, 0.95, -5.0);
+        assert_eq!(Selection::choose(&[rule, inside], 1000), 1);
+        assert_eq!(
+            Selection::choose_with(&[rule, inside], 1000, IMPULSE_PATCH_MARGIN),
+            0
+        );
+        assert_eq!(
+            Selection::choose_with(&[rule, inside, p(0.99, -1.2, 0.5, -4.0)], 1000, 0.1),
             2
         );
         // Patches not significant, or the vertices against: the vertices' rule.

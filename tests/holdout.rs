@@ -259,3 +259,50 @@ fn a_coarse_torus_takes_a_later_round_and_comes_out_better_than_the_first_rounds
         "checked {b:.3}° against the first round's {a:.3}°"
     );
 }
+
+#[test]
+fn under_impulsive_noise_the_held_out_vertices_faces_choose_better_than_their_positions() {
+    // 1.3k faces, 10% moved by σ = 0.5: the faces around the held-out impulses have clean
+    // input normals; their score takes α / 16 at r / 4 (1.23°), where the vertices' positions
+    // alone take a quarter of α (2.68°; the rule 3.96°).
+    let clean = generate::torus(40, 16, 0.4);
+    let input = noisy(&clean, 0.5, NoiseMode::Impulsive, 0.1, 37);
+    let problem = Problem::new(&input, "torus").expect("prepare");
+    let checked = denoise(&problem, true);
+    let h = checked.report.holdout.clone().expect("the check ran");
+    assert_eq!(h.mode, Mode::Impulsive);
+    assert_eq!(h.patches, h.held_out, "{h:?}");
+    assert!(h.candidates.iter().all(|c| c.patch_score.is_some()));
+    // The vertices' choice alone: the candidates without their faces' scores.
+    let by_vertices: Vec<_> = h
+        .candidates
+        .iter()
+        .map(|c| tvdenoise::holdout::Candidate {
+            patch_score: None,
+            patch_t: None,
+            ..*c
+        })
+        .collect();
+    let i = tvdenoise::holdout::Selection::choose(&by_vertices, h.held_out);
+    assert_ne!(i, h.chosen, "{h:?}");
+    let vertices_only = run(
+        &problem,
+        &DenoiseOptions {
+            alpha: Some(h.candidates[i].alpha),
+            r: Some(h.candidates[i].r),
+            ..DenoiseOptions::default()
+        },
+        None,
+        &mut |_| {},
+    )
+    .expect("denoise");
+    let (a, b) = (
+        msae_deg(vertices_only, &input, &clean),
+        msae_deg(checked, &input, &clean),
+    );
+    eprintln!("torus, 10% moved: the vertices' choice {a:.3}°, checked {b:.3}°");
+    assert!(
+        b < 0.7 * a,
+        "checked {b:.3}° against the vertices' choice {a:.3}°"
+    );
+}

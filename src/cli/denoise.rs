@@ -373,10 +373,10 @@ fn print_summary(s: &Summary) {
     if let Some(h) = &r.holdout {
         let rule = h.candidates[0];
         let c = h.candidates[h.chosen];
-        let patches = if h.patches > 0 {
-            format!(" and {} patches", h.patches)
-        } else {
-            String::new()
+        let patches = match (h.patches, h.mode) {
+            (0, _) => String::new(),
+            (_, tvdenoise::holdout::Mode::Impulsive) => " (their faces scored too)".to_string(),
+            (n, tvdenoise::holdout::Mode::Gaussian) => format!(" and {n} patches"),
         };
         println!(
             "hold-out check: {} vertices in {} fold(s){patches} held out with noise {:.3} of the edge length, {} candidates in {:.2} s: {}",
