@@ -673,7 +673,10 @@ pub const IMPULSE_PATCH_MARGIN: f64 = 0.1;
 /// … and its vertex score is this many below the rule's too. The patches' filling rounds
 /// detail as small as a patch, and the patches alone then prefer smoothing it away: on the
 /// 28 bumpy spheres under Gaussian noise that moved 14 outputs the wrong way (bumps three
-/// edges wide under σ = 0.05: 4.84° → 6.36°); with the vertices agreeing, 4.
+/// edges wide under σ = 0.05: 4.84° → 6.36°); with the vertices agreeing, 4. A vertex score
+/// under the rule's agrees too, however few standard errors: bone under σ = 0.2 along the
+/// normals, where the patches put half the α 7.2 standard errors below the rule and the
+/// vertices 0.6 (at 0.984 of its score), went 5.24° → 4.32° (oracle 4.03°).
 pub const PATCH_AGREE_T: f64 = 1.0;
 
 /// Each patch's mean squared distance of its scored faces' output unit normals from their
@@ -773,8 +776,8 @@ impl Selection {
     /// where under [`HOLDOUT_FEW`] vertices were `held_out`); the rule's where none is.
     ///
     /// Where patches were held out, a candidate whose patch score is under the rule's by
-    /// [`PATCH_T`] standard errors, and whose vertex score is under it by [`PATCH_AGREE_T`],
-    /// comes first: the best patch score of those.
+    /// [`PATCH_T`] standard errors, and whose vertex score is under it by [`PATCH_AGREE_T`]
+    /// or at all, comes first: the best patch score of those.
     pub fn choose(candidates: &[Candidate], held_out: usize) -> usize {
         Self::choose_with(candidates, held_out, 0.0)
     }
@@ -796,7 +799,7 @@ impl Selection {
                         if s.is_finite()
                             && s < rule_patch * (1.0 - patch_margin)
                             && t < -PATCH_T
-                            && c.t < -PATCH_AGREE_T =>
+                            && (c.t < -PATCH_AGREE_T || c.score < rule.score) =>
                     {
                         Some((i, s))
                     }
@@ -1336,6 +1339,11 @@ mod tests {
         assert_eq!(
             Selection::choose_with(&[rule, inside, p(0.99, -1.2, 0.5, -4.0)], 1000, 0.1),
             2
+        );
+        // The vertices' score under the rule's agrees, however few standard errors.
+        assert_eq!(
+            Selection::choose(&[rule, p(0.99, -0.5, 0.9, -3.0)], 1000),
+            1
         );
         // Patches not significant, or the vertices against: the vertices' rule.
         assert_eq!(
