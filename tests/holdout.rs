@@ -28,6 +28,16 @@ fn denoise(problem: &Problem, holdout: bool) -> Denoised {
     run(problem, &opts, None, &mut |_| {}).expect("denoise")
 }
 
+/// The output at a given α and r, as `--alpha` and `--r` give it (no check).
+fn denoise_at(problem: &Problem, alpha: f64, r: f64) -> Denoised {
+    let opts = DenoiseOptions {
+        alpha: Some(alpha),
+        r: Some(r),
+        ..DenoiseOptions::default()
+    };
+    run(problem, &opts, None, &mut |_| {}).expect("denoise")
+}
+
 fn msae_deg(d: Denoised, input: &Mesh, clean: &Mesh) -> f64 {
     let m = d.into_mesh(input);
     let a = tvdenoise::metrics::face_normal_angles(&m, clean).expect("angles");
@@ -238,17 +248,7 @@ fn a_coarse_torus_takes_a_later_round_and_comes_out_better_than_the_first_rounds
         .collect();
     let i = tvdenoise::holdout::Selection::choose(&first, h.held_out);
     assert_ne!(i, 0, "{h:?}");
-    let first_round = run(
-        &problem,
-        &DenoiseOptions {
-            alpha: Some(first[i].alpha),
-            r: Some(first[i].r),
-            ..DenoiseOptions::default()
-        },
-        None,
-        &mut |_| {},
-    )
-    .expect("denoise");
+    let first_round = denoise_at(&problem, first[i].alpha, first[i].r);
     let (a, b) = (
         msae_deg(first_round, &input, &clean),
         msae_deg(checked, &input, &clean),
@@ -285,17 +285,7 @@ fn under_impulsive_noise_the_held_out_vertices_faces_choose_better_than_their_po
         .collect();
     let i = tvdenoise::holdout::Selection::choose(&by_vertices, h.held_out);
     assert_ne!(i, h.chosen, "{h:?}");
-    let vertices_only = run(
-        &problem,
-        &DenoiseOptions {
-            alpha: Some(h.candidates[i].alpha),
-            r: Some(h.candidates[i].r),
-            ..DenoiseOptions::default()
-        },
-        None,
-        &mut |_| {},
-    )
-    .expect("denoise");
+    let vertices_only = denoise_at(&problem, h.candidates[i].alpha, h.candidates[i].r);
     let (a, b) = (
         msae_deg(vertices_only, &input, &clean),
         msae_deg(checked, &input, &clean),
