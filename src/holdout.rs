@@ -527,11 +527,12 @@ pub struct HeldOutPatches {
 /// …) until `target` patches are or `max_folds` folds: a patch is a vertex and its
 /// neighbours; in a fold, in a seeded random order, each vertex with neighbours, none of
 /// whose neighbourhood to [`PATCH_SEPARATION`] edges holds a patch centre yet and not a
-/// centre in an earlier fold, is a centre. The patch's vertices are filled from the vertices around it (Jacobi
-/// sweeps of the mean of the neighbours, [`PATCH_FILL_SWEEPS`]) plus `sigma` times their mean
-/// edge length times a standard normal deviate along their normal; the faces scored are those
-/// with all three vertices in the patch (the centre's). Their output normals then never saw
-/// the patch's input noise, nor does anything else in the held-out mesh.
+/// centre in an earlier fold, is a centre. The patch's vertices are filled from the vertices
+/// around it (Jacobi sweeps of the mean of the neighbours, [`PATCH_FILL_SWEEPS`]) plus
+/// `sigma` times their mean edge length times a standard normal deviate along their normal;
+/// the faces scored are those with all three vertices in the patch (the centre's). Their
+/// output normals then never saw the patch's input noise, nor does anything else in the
+/// held-out mesh.
 pub fn hold_out_patches(
     topology: &crate::topology::Topology,
     faces: &[[u32; 3]],
