@@ -100,9 +100,10 @@ pub struct DenoiseOptions {
     /// neighbour that predicts them clearly better ([`crate::holdout`]; not in the paper).
     /// Runs with α and r both estimated, on meshes of
     /// [`crate::holdout::HOLDOUT_MIN_VERTICES`] vertices to
-    /// [`crate::holdout::HOLDOUT_MAX_FACES`] faces (under impulsive noise on smooth shapes
-    /// of [`crate::holdout::IMPULSE_HOLDOUT_MIN_VERTICES`] vertices up only), where it costs
-    /// eight or nine more runs per held-out mesh. On by default.
+    /// [`crate::holdout::HOLDOUT_MAX_FACES`] faces (under impulsive noise from
+    /// [`crate::holdout::IMPULSE_HOLDOUT_MIN_VERTICES`] vertices, on smooth shapes and, over r
+    /// only, on CAD shapes without flat planes: [`crate::holdout::checks`]), where it costs
+    /// three to nine more runs per held-out mesh. On by default.
     pub holdout: bool,
 }
 
@@ -599,6 +600,9 @@ pub fn run(
     };
     let gpu = gpu.or(owned.as_ref());
     let rule = run_rule(problem, opts, gpu, progress)?;
+    if !crate::holdout::checks(problem, mode, &rule.report) {
+        return Ok(rule);
+    }
     // The candidates run on the CPU whatever the backend, in parallel: the check chooses the
     // same α and r on both backends (given the same rule's α and r), and on lavapipe, which
     // runs one candidate at a time, bone (3k faces, 81 runs) took 39 s of checking.

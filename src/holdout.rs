@@ -23,7 +23,8 @@
 //! 5.53°).
 //!
 //! Under impulsive noise (inputs read as impulsive or spiky, on smooth shapes:
-//! [`IMPULSE_HOLDOUT_MAX_FLATNESS`]) most vertices were never moved,
+//! [`IMPULSE_HOLDOUT_MAX_FLATNESS`]; on CAD shapes without flat planes over r only:
+//! [`IMPULSE_CAD_GRID`]) most vertices were never moved,
 //! and the check asks instead how well each candidate puts back vertices it is shown moved:
 //! one vertex in [`IMPULSE_HOLDOUT_SHARE`] of those that read unmoved (a detrended umbrella
 //! offset under [`crate::params::IMPULSE_CANDIDATE_FACTOR`] times the median, and no
@@ -132,7 +133,9 @@ pub fn folds(n: usize, fold_vertices: usize) -> usize {
     fold_vertices.div_ceil(n.max(1)).clamp(1, HOLDOUT_MAX_FOLDS)
 }
 
-/// Under impulsive noise only smooth shapes are checked (flatness under this). On a shape of
+/// Under impulsive noise shapes of this flatness and up (CAD shapes) are checked only where
+/// the rule's first output reads no flat planes ([`without_flat_planes`]), and over r only
+/// ([`IMPULSE_CAD_GRID`]). On a shape of
 /// planes the vertices that read unmoved lie on the planes, away from the creases, and
 /// putting impulses back there tells nothing of what a candidate does to the creases. On the
 /// generated CAD shapes with 10–30% moved (2.2k–9k faces), with the moved vertices read on the
@@ -145,6 +148,39 @@ pub fn folds(n: usize, fold_vertices: usize) -> usize {
 /// worse (a bullet with 10% moved by a whole edge 0.46° → 4.40°, a cube with 5% moved 0.05°
 /// → 0.74°).
 pub const IMPULSE_HOLDOUT_MAX_FLATNESS: f64 = 0.5;
+
+/// The candidates under impulsive noise on a CAD shape without flat planes
+/// ([`without_flat_planes`]), as factors on the rule's α and r: r only. There the impulses
+/// held out lie on curved surface, as on a smooth shape, and r sets how that surface stands
+/// the filter (the curved restart's r, [`crate::params::CURVED_IMPULSIVE_R_FACTOR`]: past it
+/// the sides are cut into facets); α sets what a crease stands, of which they say nothing.
+/// On the CAD airplane (10.8k faces; 5% / 10% / 20% moved) the check takes r / 16: 3.11° /
+/// 3.02° / 3.35° → 1.33° / 1.30° / 2.03° (oracle 1.53° / 1.30° / 2.49°). Over
+/// [`IMPULSE_GRID`] it made 5 of 12 generated lenses worse (one with 10% moved by a whole
+/// edge, 0.60° → 3.69°, at a quarter of α); over r only it changed 13 of the 35 lenses of
+/// 2k–33k faces (5–30% moved), all better (a 2k-face lens with 10% moved 2.06° → 0.89°).
+pub const IMPULSE_CAD_GRID: [(f64, f64); 3] = [(1.0, 1.0), (1.0, 0.25), (1.0, 0.0625)];
+
+/// Whether the rule's first output, on a CAD shape under impulsive noise, reads no flat
+/// planes ([`crate::params::planes_off_creases`]): none at all (every face off the crease
+/// bands curved), or "planes" whose normals sweep past [`crate::params::PLANE_RMS_CURVED_DEG`]
+/// (bands of a gently curved surface, as on the airplane: 3.1–3.4°), on enough of the area
+/// to trust the reading ([`crate::params::PLANE_READ_SHARE_FULL`]). The generated shapes of
+/// planes and curved sides (a part, a cube, a capped cylinder, a bullet, a stepped shaft)
+/// read 0.6–1.8° under impulsive noise, and a lens (two caps meeting at a rim) reads none.
+pub fn without_flat_planes(report: &crate::denoise::DenoiseReport) -> bool {
+    match (
+        report.curved_share,
+        report.plane_rms_deg,
+        report.plane_read_share,
+    ) {
+        (Some(curved), Some(rms), Some(read)) => {
+            read >= crate::params::PLANE_READ_SHARE_FULL
+                && (curved >= 1.0 || rms >= crate::params::PLANE_RMS_CURVED_DEG)
+        }
+        _ => false,
+    }
+}
 
 /// The candidates under impulsive noise, as factors on the rule's α and r; the first is the
 /// rule's own. On the 18 impulsive inputs made from the five meshes outside and tuned (5–30%
@@ -231,10 +267,10 @@ pub enum Mode {
     Impulsive,
 }
 
-/// Whether the hold-out check runs on a problem, and in which mode: α and r both
+/// Whether the hold-out check may run on a problem, and in which mode: α and r both
 /// estimated, and a size in [[`HOLDOUT_MIN_VERTICES`] vertices, [`HOLDOUT_MAX_FACES`]
 /// faces] ([`IMPULSE_HOLDOUT_MIN_VERTICES`] under impulsive noise: inputs read impulsive or
-/// spiky).
+/// spiky). Whether it runs is [`checks`], on the rule's output.
 pub fn applies(problem: &Problem, opts: &DenoiseOptions) -> Option<Mode> {
     let e = &problem.estimate;
     let n = problem.topology.n_vertices;
@@ -246,11 +282,19 @@ pub fn applies(problem: &Problem, opts: &DenoiseOptions) -> Option<Mode> {
         return None;
     }
     if e.impulsive || e.spiky {
-        (n >= IMPULSE_HOLDOUT_MIN_VERTICES && e.flatness < IMPULSE_HOLDOUT_MAX_FLATNESS)
-            .then_some(Mode::Impulsive)
+        (n >= IMPULSE_HOLDOUT_MIN_VERTICES).then_some(Mode::Impulsive)
     } else {
         (n >= HOLDOUT_MIN_VERTICES && noise_level(e) > 0.0).then_some(Mode::Gaussian)
     }
+}
+
+/// Whether the check that [`applies`] in `mode` runs, given the rule's output: always, but
+/// under impulsive noise on a CAD shape ([`IMPULSE_HOLDOUT_MAX_FLATNESS`]), which is checked
+/// only [`without_flat_planes`].
+pub fn checks(problem: &Problem, mode: Mode, rule: &crate::denoise::DenoiseReport) -> bool {
+    mode == Mode::Gaussian
+        || problem.estimate.flatness < IMPULSE_HOLDOUT_MAX_FLATNESS
+        || without_flat_planes(rule)
 }
 
 /// A mesh with vertices held out: `positions` (the normalised frame of the problem it was
@@ -897,7 +941,12 @@ pub fn select(
             ) else {
                 return Ok(None);
             };
-            (folds, sigma, &IMPULSE_GRID)
+            let grid: &[(f64, f64)] = if problem.estimate.flatness < IMPULSE_HOLDOUT_MAX_FLATNESS {
+                &IMPULSE_GRID
+            } else {
+                &IMPULSE_CAD_GRID
+            };
+            (folds, sigma, grid)
         }
     };
     let folds: Vec<HeldOut> = folds

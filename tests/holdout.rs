@@ -217,13 +217,20 @@ fn the_check_runs_only_with_both_parameters_estimated_on_meshes_it_can_read() {
     assert!(small.positions.len() < HOLDOUT_MIN_VERTICES);
     assert_eq!(tvdenoise::holdout::applies(&problem, &opts), None);
     // A shape of planes under impulsive noise: the impulses would be put back on the planes
-    // only, which says nothing of the creases.
+    // only, which says nothing of the creases. It may be checked until the rule's output
+    // reads its planes, and then it is not.
     let cube = generate::cube(24);
     let input = noisy(&cube, 0.5, NoiseMode::Impulsive, 0.1, 2);
     let problem = Problem::new(&input, "cube").expect("prepare");
     assert!(problem.estimate.impulsive || problem.estimate.spiky);
     assert!(problem.estimate.flatness >= 0.5);
-    assert_eq!(tvdenoise::holdout::applies(&problem, &opts), None);
+    assert_eq!(
+        tvdenoise::holdout::applies(&problem, &opts),
+        Some(Mode::Impulsive)
+    );
+    let out = run(&problem, &opts, None, &mut |_| {}).expect("denoise");
+    assert!(!tvdenoise::holdout::without_flat_planes(&out.report));
+    assert!(out.report.holdout.is_none());
 }
 
 #[test]
@@ -295,4 +302,35 @@ fn under_impulsive_noise_the_held_out_vertices_faces_choose_better_than_their_po
         b < 0.7 * a,
         "checked {b:.3}° against the vertices' choice {a:.3}°"
     );
+}
+
+#[test]
+fn a_cad_shape_without_flat_planes_is_checked_under_impulsive_noise_over_r_only() {
+    // A lens of 2k faces (two caps meeting at a sharp rim), 10% moved by σ = 0.5: a CAD shape
+    // whose rule's output reads no planes. The check keeps the rule's α and takes r / 16
+    // (0.89°; the rule 2.06°).
+    let clean = generate::lens(1.0 / 12.0);
+    let input = noisy(&clean, 0.5, NoiseMode::Impulsive, 0.1, 37);
+    let problem = Problem::new(&input, "lens").expect("prepare");
+    assert!(problem.estimate.flatness >= tvdenoise::holdout::IMPULSE_HOLDOUT_MAX_FLATNESS);
+    let checked = denoise(&problem, true);
+    let h = checked.report.holdout.clone().expect("the check ran");
+    assert_eq!(h.mode, Mode::Impulsive);
+    assert_eq!(
+        h.candidates.len(),
+        tvdenoise::holdout::IMPULSE_CAD_GRID.len(),
+        "{h:?}"
+    );
+    let rule_alpha = h.candidates[0].alpha;
+    assert!(h.candidates.iter().all(|c| c.alpha == rule_alpha), "{h:?}");
+    assert_ne!(h.chosen, 0, "{h:?}");
+    assert!(h.candidates[h.chosen].r < h.candidates[0].r);
+    let rule = denoise(&problem, false);
+    assert!(tvdenoise::holdout::without_flat_planes(&rule.report));
+    let (a, b) = (
+        msae_deg(rule, &input, &clean),
+        msae_deg(checked, &input, &clean),
+    );
+    eprintln!("lens, 10% moved: rule {a:.3}°, checked {b:.3}°");
+    assert!(b < 0.7 * a, "checked {b:.3}° against the rule's {a:.3}°");
 }

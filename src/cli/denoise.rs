@@ -65,7 +65,8 @@ pub struct MethodArgs {
     #[arg(long, default_value_t = tvdenoise::denoise::PASSES)]
     pub passes: usize,
     /// Skip the hold-out check of the estimated alpha and r: by default, on meshes of 32
-    /// vertices (400 under impulsive noise, smooth shapes only) to 150k faces, the rule's
+    /// vertices (400 under impulsive noise, smooth shapes or CAD shapes without flat planes) to
+    /// 150k faces, the rule's
     /// alpha and r and their neighbours on a grid are scored by how well they predict
     /// vertices held out of the input (and, on smooth shapes under Gaussian noise, the face
     /// normals of patches held out), and one that predicts them clearly better is taken
