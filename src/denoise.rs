@@ -635,16 +635,13 @@ pub fn run(
         r: Some(c.r),
         ..opts.clone()
     };
-    // The candidate was scored on the held-out mesh; on the input its output may put back so
-    // many single vertices that the unmoved ones the rule's output kept are not kept any
-    // more. Then it is not the run it was scored as, and the rule's output stays (as it does
-    // where the candidate's run fails).
-    let rerun = run_rule(problem, &chosen, gpu, progress);
-    let lost_keep =
-        |o: &Denoised| rule.report.impulse_kept.is_some() && o.report.impulse_kept.is_none();
-    let mut out = match rerun {
-        Ok(o) if !lost_keep(&o) => o,
-        _ => {
+    // Where the candidate's run on the input fails, the rule's output stays. (It stayed too
+    // where that run kept no unmoved vertex and the rule's did, as not the run the check
+    // scored: of about 190 generated and outside inputs under impulsive noise that happened
+    // on one, the airplane with 30% moved, where the candidate gave 5.40° and the rule 8.49°.)
+    let mut out = match run_rule(problem, &chosen, gpu, progress) {
+        Ok(o) => o,
+        Err(_) => {
             let mut rule = rule;
             let mut selection = selection;
             selection.refused = true;

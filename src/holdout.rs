@@ -804,12 +804,8 @@ pub struct Selection {
     pub candidates: Vec<Candidate>,
     /// The candidate the scores chose (0: the rule's).
     pub chosen: usize,
-    /// Whether the chosen candidate's run on the input was refused, and the rule's output
-    /// kept: it did not keep the unmoved vertices the rule's output kept (its output put back
-    /// too many single vertices, [`crate::params::MissedSpikes::keep`]), so it was not the
-    /// run the hold-out scored; or it failed. (With the moved vertices read on the plain
-    /// umbrella offsets, a bumpy sphere of 12k faces with 10% moved: 4.91° kept, 10.15° at the
-    /// quarter r chosen, from an input at 7.03°.)
+    /// Whether the chosen candidate's run on the input failed, and the rule's output was
+    /// kept.
     pub refused: bool,
     /// Seconds the candidates' runs took.
     pub seconds: f64,

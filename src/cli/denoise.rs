@@ -390,7 +390,7 @@ fn print_summary(s: &Summary) {
                 "the rule's alpha and r kept".to_string()
             } else if h.refused {
                 format!(
-                    "alpha = {:.4}, r = {:.4} scored best, but its run on the input did not keep the unmoved vertices the rule's kept: the rule's output kept",
+                    "alpha = {:.4}, r = {:.4} scored best, but its run on the input failed: the rule's output kept",
                     c.alpha, c.r
                 )
             } else {
