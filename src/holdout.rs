@@ -1497,4 +1497,30 @@ mod tests {
         );
         assert!(e.iter().all(|&x| x > 0.0));
     }
+
+    #[test]
+    fn only_a_first_output_without_flat_planes_is_checked_on_a_cad_shape() {
+        let reading = |curved: f64, rms: f64, read: f64| crate::denoise::DenoiseReport {
+            curved_share: Some(curved),
+            plane_rms_deg: Some(rms),
+            plane_read_share: Some(read),
+            ..Default::default()
+        };
+        // No plane at all (a lens), or planes that are bands of a curved surface (the airplane).
+        assert!(without_flat_planes(&reading(1.0, 0.0, 0.9)));
+        assert!(without_flat_planes(&reading(0.89, 3.3, 0.72)));
+        assert!(without_flat_planes(&reading(
+            0.5,
+            crate::params::PLANE_RMS_CURVED_DEG,
+            0.8
+        )));
+        // Flat planes (the part, a capped cylinder), or too little area read to trust it.
+        assert!(!without_flat_planes(&reading(0.17, 0.78, 0.85)));
+        assert!(!without_flat_planes(&reading(0.7, 1.8, 0.79)));
+        assert!(!without_flat_planes(&reading(1.0, 0.0, 0.01)));
+        // No reading (a single pass, or α or r given).
+        assert!(!without_flat_planes(
+            &crate::denoise::DenoiseReport::default()
+        ));
+    }
 }
