@@ -135,9 +135,9 @@ pub fn folds(n: usize, fold_vertices: usize) -> usize {
 
 /// Under impulsive noise shapes of this flatness and up (CAD shapes) are checked only where
 /// the rule's first output reads no flat planes ([`without_flat_planes`]), and over r only
-/// ([`IMPULSE_CAD_GRID`]). On a shape of
-/// planes the vertices that read unmoved lie on the planes, away from the creases, and
-/// putting impulses back there tells nothing of what a candidate does to the creases. On the
+/// ([`IMPULSE_CAD_GRID`]). On a shape of planes the vertices that read unmoved lie on the
+/// planes, away from the creases, and putting impulses back there tells nothing of what a
+/// candidate does to the creases. On the
 /// generated CAD shapes with 10–30% moved (2.2k–9k faces), with the moved vertices read on the
 /// plain offsets, the check took another candidate on 8 and 6 of them were worse, up to 3.8×
 /// (a lens with 10% moved by a whole edge, 1.25° → 4.74°, at 4× α and t = −5.6); read on the
@@ -159,6 +159,10 @@ pub const IMPULSE_HOLDOUT_MAX_FLATNESS: f64 = 0.5;
 /// [`IMPULSE_GRID`] it made 5 of 12 generated lenses worse (one with 10% moved by a whole
 /// edge, 0.60° → 3.69°, at a quarter of α); over r only it changed 13 of the 35 lenses of
 /// 2k–33k faces (5–30% moved), all better (a 2k-face lens with 10% moved 2.06° → 0.89°).
+/// Finer, r × 2^−k to r / 32, it took r / 32 on the airplane: 1.57° / 2.35° with 10% / 20%
+/// moved. The airplane's r / 16 with 10% moved lies 5% below where the ALM stops converging
+/// (r × 1.05 there: 2.29°, unconverged after 300 iterations); the rule's r was flat about it
+/// (3.02° ± 2%).
 pub const IMPULSE_CAD_GRID: [(f64, f64); 3] = [(1.0, 1.0), (1.0, 0.25), (1.0, 0.0625)];
 
 /// Whether the rule's first output, on a CAD shape under impulsive noise, reads no flat
