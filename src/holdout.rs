@@ -162,7 +162,7 @@ pub const IMPULSE_HOLDOUT_MAX_FLATNESS: f64 = 0.5;
 /// Finer, r × 2^−k to r / 32, it took r / 32 on the airplane: 1.57° / 2.35° with 10% / 20%
 /// moved. The airplane's r / 16 with 10% moved lies 5% below where the ALM stops converging
 /// (r × 1.05 there: 2.29°, unconverged after 300 iterations); the rule's r was flat about it
-/// (3.02° ± 2%).
+/// (3.02°, within 3% at α or r ± 5%).
 pub const IMPULSE_CAD_GRID: [(f64, f64); 3] = [(1.0, 1.0), (1.0, 0.25), (1.0, 0.0625)];
 
 /// Whether the rule's first output, on a CAD shape under impulsive noise, reads no flat
