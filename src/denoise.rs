@@ -610,8 +610,9 @@ pub fn run(
         backend: Backend::Cpu,
         ..opts.clone()
     };
-    let candidate_run = |p: &Problem, o: &DenoiseOptions| -> Result<Vec<V3>> {
-        Ok(run_rule(p, o, None, &mut |_| {})?.positions)
+    let candidate_run = |p: &Problem, o: &DenoiseOptions| -> Result<(Vec<V3>, bool)> {
+        let d = run_rule(p, o, None, &mut |_| {})?;
+        Ok((d.positions, d.report.impulse_kept.is_some()))
     };
     let Some(selection) = crate::holdout::select(
         problem,
@@ -635,13 +636,17 @@ pub fn run(
         r: Some(c.r),
         ..opts.clone()
     };
-    // Where the candidate's run on the input fails, the rule's output stays. (It stayed too
-    // where that run kept no unmoved vertex and the rule's did, as not the run the check
-    // scored: of about 190 generated and outside inputs under impulsive noise that happened
-    // on one, the airplane with 30% moved, where the candidate gave 5.40° and the rule 8.49°.)
-    let mut out = match run_rule(problem, &chosen, gpu, progress) {
-        Ok(o) => o,
-        Err(_) => {
+    // Under impulsive noise the candidate was scored on the held-out meshes; where its
+    // outputs kept the unmoved vertices there, and on the input its output puts back so many
+    // single vertices that it keeps none, it is not the run the check scored, and the rule's
+    // output stays (as it does where the candidate's run fails).
+    let rerun = run_rule(problem, &chosen, gpu, progress);
+    let lost_keep = |o: &Denoised| {
+        mode == crate::holdout::Mode::Impulsive && c.kept && o.report.impulse_kept.is_none()
+    };
+    let mut out = match rerun {
+        Ok(o) if !lost_keep(&o) => o,
+        _ => {
             let mut rule = rule;
             let mut selection = selection;
             selection.refused = true;

@@ -116,8 +116,13 @@ pub const HOLDOUT_MAX_FOLDS: usize = 8;
 /// (few, so that the input's share of moved vertices hardly changes).
 pub const IMPULSE_HOLDOUT_SHARE: usize = 32;
 
-/// Under impulsive noise meshes with fewer vertices are not checked.
-pub const IMPULSE_HOLDOUT_MIN_VERTICES: usize = 400;
+/// Under impulsive noise meshes with fewer vertices are not checked. It was 400, from before
+/// the folds, the faces' scores and the CAD shapes without flat planes; at 32, of the 170
+/// coarse impulsive inputs (26–602 vertices, 5–30% moved) 14 changed, 12 better: a lens of
+/// 107 vertices with 5% / 10% / 20% moved, 10.59° / 10.46° / 11.25° → 3.10° / 3.36° / 3.25°
+/// (its inputs 3.23° / 5.75° / 6.79°); worse, a 296-vertex sphere with 5% moved, 2.10° →
+/// 3.97° (input 3.36°), at α / 16 and r / 4.
+pub const IMPULSE_HOLDOUT_MIN_VERTICES: usize = 32;
 
 /// Under impulsive noise meshes with fewer vertices hold out in several folds (at most
 /// [`HOLDOUT_MAX_FOLDS`]), until the folds give about 200 impulses. At 1,600 (about 50) the
@@ -785,6 +790,9 @@ pub struct Candidate {
     /// The round it was scored in ([`HOLDOUT_ROUNDS`]); its `t` and `patch_t` are against
     /// that round's base (the rule's candidate, then the one the round before chose).
     pub round: usize,
+    /// Whether its outputs kept the unmoved vertices (`impulse_kept`) on at least half of
+    /// the held-out meshes its vertices were scored on: the run the check scored.
+    pub kept: bool,
 }
 
 /// What the hold-out check did, for the report.
@@ -808,8 +816,10 @@ pub struct Selection {
     pub candidates: Vec<Candidate>,
     /// The candidate the scores chose (0: the rule's).
     pub chosen: usize,
-    /// Whether the chosen candidate's run on the input failed, and the rule's output was
-    /// kept.
+    /// Whether the chosen candidate's run on the input was refused, and the rule's output
+    /// kept: it failed, or, under impulsive noise, it kept no unmoved vertex where its runs
+    /// on the held-out meshes kept them ([`Candidate::kept`]), so it was not the run the
+    /// check scored.
     pub refused: bool,
     /// Seconds the candidates' runs took.
     pub seconds: f64,
@@ -896,6 +906,10 @@ fn paired_t(errors: &[f64], rule: &[f64]) -> f64 {
     }
 }
 
+/// How the check runs a candidate on a held-out mesh: its output positions, and whether the
+/// output kept the unmoved vertices ([`crate::denoise::DenoiseReport::impulse_kept`]).
+pub type CandidateRun = dyn Fn(&Problem, &DenoiseOptions) -> Result<(Vec<V3>, bool)> + Sync;
+
 /// Runs the check in `mode`: holds out vertices of `problem`'s input (in [`folds`] on small
 /// meshes), and under Gaussian noise on smooth shapes patches too ([`hold_out_patches`]),
 /// denoises every held-out mesh at every candidate of the mode's grid around `alpha` and `r`
@@ -912,7 +926,7 @@ pub fn select(
     alpha: f64,
     r: f64,
     mode: Mode,
-    run: &(dyn Fn(&Problem, &DenoiseOptions) -> Result<Vec<V3>> + Sync),
+    run: &CandidateRun,
 ) -> Result<Option<Selection>> {
     let start = std::time::Instant::now();
     let n = problem.topology.n_vertices;
@@ -1022,9 +1036,10 @@ pub fn select(
         .filter(|(_, s)| matches!(s, Scored::Vertices(..)))
         .count();
     // Runs candidates, given as factors on `alpha` and `r`, on every held-out mesh: for each,
-    // its errors on each held-out mesh in order (the vertices', the patches' normals'), `None`
-    // where that run failed.
-    type Errors = Option<(Vec<f64>, Vec<f64>)>;
+    // its errors on each held-out mesh in order (the vertices', the patches' normals', and on
+    // a vertices' mesh whether the output kept the unmoved vertices), `None` where that run
+    // failed.
+    type Errors = Option<(Vec<f64>, Vec<f64>, Option<bool>)>;
     let evaluate = |factors: &[(f64, f64)]| -> Vec<Vec<Errors>> {
         let pairs: Vec<(usize, usize)> = (0..factors.len())
             .flat_map(|c| (0..meshes.len()).map(move |m| (c, m)))
@@ -1038,12 +1053,17 @@ pub fn select(
             };
             let (held, scored) = &meshes[m];
             let normals = &problem.geometry.normals;
-            run(held, &o).ok().map(|out| match scored {
+            run(held, &o).ok().map(|(out, kept)| match scored {
                 Scored::Vertices(v, f) => (
                     errors(v, &out, &problem.positions),
                     normal_errors(f, &problem.faces, &out, normals),
+                    Some(kept),
                 ),
-                Scored::Patches(p) => (Vec::new(), normal_errors(p, &problem.faces, &out, normals)),
+                Scored::Patches(p) => (
+                    Vec::new(),
+                    normal_errors(p, &problem.faces, &out, normals),
+                    None,
+                ),
             })
         };
         let flat: Vec<Errors> = if opts.backend == crate::denoise::Backend::Cpu {
@@ -1063,7 +1083,7 @@ pub fn select(
     // meshes in order; `None` where one of those runs failed.
     let gather = |row: &[Errors], patch: bool| -> Option<Vec<f64>> {
         row.iter().try_fold(Vec::new(), |mut all, e| {
-            let (v, p) = e.as_ref()?;
+            let (v, p, _) = e.as_ref()?;
             all.extend_from_slice(if patch { p } else { v });
             Some(all)
         })
@@ -1072,11 +1092,18 @@ pub fn select(
         Some(e) if !e.is_empty() => (e.iter().sum::<f64>() / e.len() as f64, paired_t(e, base)),
         _ => (f64::INFINITY, 0.0),
     };
+    // Whether a candidate's outputs kept the unmoved vertices on at least half of the
+    // vertices' held-out meshes.
+    let kept_on = |row: &[Errors]| {
+        let k: Vec<bool> = row.iter().flatten().filter_map(|e| e.2).collect();
+        !k.is_empty() && 2 * k.iter().filter(|&&b| b).count() >= k.len()
+    };
     // Every candidate scored, with its factors and errors (vertices', patches').
     struct CandidateErrors {
         factors: (f64, f64),
         vertices: Option<Vec<f64>>,
         patches: Option<Vec<f64>>,
+        kept: bool,
     }
     let mut scored: Vec<CandidateErrors> = Vec::new();
     let mut candidates: Vec<Candidate> = Vec::new();
@@ -1105,6 +1132,7 @@ pub fn select(
                 factors: *f,
                 vertices: gather(&row, false),
                 patches: gather(&row, true),
+                kept: kept_on(&row),
             });
         }
         let index: Vec<usize> = around
@@ -1132,6 +1160,7 @@ pub fn select(
                     patch_score,
                     patch_t,
                     round,
+                    kept: s.kept,
                 }
             })
             .collect();
@@ -1330,6 +1359,7 @@ mod tests {
             patch_score: None,
             patch_t: None,
             round: 0,
+            kept: false,
         };
         let rule = c(1.0, 0.0);
         // Under the margin and significant: taken; the best of several such.

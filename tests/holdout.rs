@@ -334,3 +334,28 @@ fn a_cad_shape_without_flat_planes_is_checked_under_impulsive_noise_over_r_only(
     eprintln!("lens, 10% moved: rule {a:.3}°, checked {b:.3}°");
     assert!(b < 0.7 * a, "checked {b:.3}° against the rule's {a:.3}°");
 }
+
+#[test]
+fn a_coarse_lens_under_impulsive_noise_is_checked_in_folds() {
+    // 107 vertices, 10% moved by σ = 0.5: eight folds hold out 24 impulses, and r / 4 stands
+    // ten standard errors below the rule's (3.36°; the rule 10.46°, worse than the input's
+    // 5.75°).
+    let clean = generate::lens(0.25);
+    let input = noisy(&clean, 0.5, NoiseMode::Impulsive, 0.1, 11);
+    let problem = Problem::new(&input, "coarse lens").expect("prepare");
+    assert!(input.positions.len() < 400);
+    let checked = denoise(&problem, true);
+    let h = checked.report.holdout.clone().expect("the check ran");
+    assert_eq!(h.mode, Mode::Impulsive);
+    assert!(h.folds > 1, "{h:?}");
+    assert_ne!(h.chosen, 0, "{h:?}");
+    let (rule, checked) = (
+        msae_deg(denoise(&problem, false), &input, &clean),
+        msae_deg(checked, &input, &clean),
+    );
+    eprintln!("coarse lens, 10% moved: rule {rule:.3}°, checked {checked:.3}°");
+    assert!(
+        checked < 0.5 * rule,
+        "checked {checked:.3}° against the rule's {rule:.3}°"
+    );
+}

@@ -65,8 +65,8 @@ pub struct MethodArgs {
     #[arg(long, default_value_t = tvdenoise::denoise::PASSES)]
     pub passes: usize,
     /// Skip the hold-out check of the estimated alpha and r: by default, on meshes of 32
-    /// vertices (400 under impulsive noise, smooth shapes or CAD shapes without flat planes) to
-    /// 150k faces, the rule's
+    /// vertices to 150k faces (under impulsive noise smooth shapes and CAD shapes without
+    /// flat planes), the rule's
     /// alpha and r and their neighbours on a grid are scored by how well they predict
     /// vertices held out of the input (and, on smooth shapes under Gaussian noise, the face
     /// normals of patches held out), and one that predicts them clearly better is taken
@@ -390,7 +390,7 @@ fn print_summary(s: &Summary) {
                 "the rule's alpha and r kept".to_string()
             } else if h.refused {
                 format!(
-                    "alpha = {:.4}, r = {:.4} scored best, but its run on the input failed: the rule's output kept",
+                    "alpha = {:.4}, r = {:.4} scored best, but its run on the input failed or kept no unmoved vertex where its held-out runs did: the rule's output kept",
                     c.alpha, c.r
                 )
             } else {
