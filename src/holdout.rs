@@ -147,7 +147,7 @@ pub fn folds(n: usize, fold_vertices: usize) -> usize {
 /// plain offsets, the check took another candidate on 8 and 6 of them were worse, up to 3.8×
 /// (a lens with 10% moved by a whole edge, 1.25° → 4.74°, at 4× α and t = −5.6); read on the
 /// detrended ones, 4 of 8 were worse (a bullet with 10% moved by an edge, 0.46° → 4.05°). It
-/// mended the CAD airplane (3.11° → 1.65° with 5% moved, oracle 1.53°). Scored on the
+/// mended the CAD airplane (3.11° → 1.65° with 5% moved, oracle then 1.53°). Scored on the
 /// held-out vertices' faces too ([`IMPULSE_PATCH_MARGIN`]), the airplane gained on 3 of its 4
 /// (with 10% moved 3.02° → 2.01°), but of the 19 generated CAD inputs it changed 14 were
 /// worse (a bullet with 10% moved by a whole edge 0.46° → 4.40°, a cube with 5% moved 0.05°
@@ -160,7 +160,7 @@ pub const IMPULSE_HOLDOUT_MAX_FLATNESS: f64 = 0.5;
 /// the filter (the curved restart's r, [`crate::params::CURVED_IMPULSIVE_R_FACTOR`]: past it
 /// the sides are cut into facets); α sets what a crease stands, of which they say nothing.
 /// On the CAD airplane (10.8k faces; 5% / 10% / 20% moved) the check takes r / 16: 3.11° /
-/// 3.02° / 3.35° → 1.33° / 1.30° / 2.03° (oracle 1.53° / 1.30° / 2.49°). Over
+/// 3.02° / 3.35° → 1.33° / 1.30° / 2.03° (oracle 1.30° / 1.30° / 2.03°). Over
 /// [`IMPULSE_GRID`] it made 5 of 12 generated lenses worse (one with 10% moved by a whole
 /// edge, 0.60° → 3.69°, at a quarter of α); over r only it changed 13 of the 35 lenses of
 /// 2k–33k faces (5–30% moved), all better (a 2k-face lens with 10% moved 2.06° → 0.89°).
