@@ -636,14 +636,11 @@ pub fn run(
         r: Some(c.r),
         ..opts.clone()
     };
-    // Under impulsive noise the candidate was scored on the held-out meshes; where its
-    // outputs kept the unmoved vertices there, and on the input its output puts back so many
-    // single vertices that it keeps none, it is not the run the check scored, and the rule's
-    // output stays (as it does where the candidate's run fails).
+    // The candidate was scored on the held-out meshes; where its outputs kept the unmoved
+    // vertices there, and on the input its output keeps none, it is not the run the check
+    // scored, and the rule's output stays (as it does where the candidate's run fails).
     let rerun = run_rule(problem, &chosen, gpu, progress);
-    let lost_keep = |o: &Denoised| {
-        mode == crate::holdout::Mode::Impulsive && c.kept && o.report.impulse_kept.is_none()
-    };
+    let lost_keep = |o: &Denoised| c.kept && o.report.impulse_kept.is_none();
     let mut out = match rerun {
         Ok(o) if !lost_keep(&o) => o,
         _ => {

@@ -817,9 +817,11 @@ pub struct Selection {
     /// The candidate the scores chose (0: the rule's).
     pub chosen: usize,
     /// Whether the chosen candidate's run on the input was refused, and the rule's output
-    /// kept: it failed, or, under impulsive noise, it kept no unmoved vertex where its runs
-    /// on the held-out meshes kept them ([`Candidate::kept`]), so it was not the run the
-    /// check scored.
+    /// kept: it failed, or it kept no unmoved vertex where its runs on the held-out meshes
+    /// kept them ([`Candidate::kept`]), so it was not the run the check scored. (Under
+    /// Gaussian noise the held-out meshes of a coarse shape with a few vertices moved can read
+    /// spiky where the input does not: a 56-vertex sphere with 5% moved, 8.64° taken, 5.83°
+    /// refused; input 4.12°.)
     pub refused: bool,
     /// Seconds the candidates' runs took.
     pub seconds: f64,
