@@ -142,10 +142,10 @@ pub fn folds(n: usize, fold_vertices: usize) -> usize {
 /// the rule's first output reads no flat planes ([`without_flat_planes`]), and over r only
 /// ([`IMPULSE_CAD_GRID`]). On a shape of planes the vertices that read unmoved lie on the
 /// planes, away from the creases, and putting impulses back there tells nothing of what a
-/// candidate does to the creases. On the
-/// generated CAD shapes with 10–30% moved (2.2k–9k faces), with the moved vertices read on the
-/// plain offsets, the check took another candidate on 8 and 6 of them were worse, up to 3.8×
-/// (a lens with 10% moved by a whole edge, 1.25° → 4.74°, at 4× α and t = −5.6); read on the
+/// candidate does to the creases. On the generated CAD shapes with 10–30% moved (2.2k–9k
+/// faces), with the moved vertices read on the plain offsets, the check over
+/// [`IMPULSE_GRID`] took another candidate on 8 and 6 of them were worse, up to 3.8× (a lens
+/// with 10% moved by a whole edge, 1.25° → 4.74°, at 4× α and t = −5.6); read on the
 /// detrended ones, 4 of 8 were worse (a bullet with 10% moved by an edge, 0.46° → 4.05°). It
 /// mended the CAD airplane (3.11° → 1.65° with 5% moved, oracle then 1.53°). Scored on the
 /// held-out vertices' faces too ([`IMPULSE_PATCH_MARGIN`]), the airplane gained on 3 of its 4

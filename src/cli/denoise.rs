@@ -66,12 +66,11 @@ pub struct MethodArgs {
     pub passes: usize,
     /// Skip the hold-out check of the estimated alpha and r: by default, on meshes of 32
     /// vertices to 150k faces (under impulsive noise smooth shapes and CAD shapes without
-    /// flat planes), the rule's
-    /// alpha and r and their neighbours on a grid are scored by how well they predict
-    /// vertices held out of the input (and, on smooth shapes under Gaussian noise, the face
-    /// normals of patches held out), and one that predicts them clearly better is taken
-    /// (eight or nine more runs per held-out mesh; small meshes hold out in several). See
-    /// README "The hold-out check".
+    /// flat planes), the rule's alpha and r and their neighbours on a grid are scored by
+    /// how well they predict vertices held out of the input (and, on smooth shapes under
+    /// Gaussian noise, the face normals of patches held out), and one that predicts them
+    /// clearly better is taken (three to nine more runs per held-out mesh; small meshes
+    /// hold out in several). See README "The hold-out check".
     #[arg(long = "no-holdout")]
     pub no_holdout: bool,
 }
