@@ -133,8 +133,8 @@ pub struct Estimate {
     /// The share of the input's vertices that stand alone off the surface ([`spikes`] of its
     /// umbrella offsets).
     pub spike_share: f64,
-    /// [`Estimate::spike_share`] over [`IMPULSIVE_SPIKE_SHARE`], with at least [`SPIKY_MIN_COUNT`]
-    /// spikes: single vertices stand off the surface, as impulsive noise leaves them.
+    /// [`Estimate::spike_share`] over [`spiky_share`] (0.8%, 0.37% on a fine mesh), with at
+    /// least [`SPIKY_MIN_COUNT`] spikes: single vertices stand off the surface, as impulsive noise leaves them.
     pub spiky: bool,
     /// True when `mean_jump / median_jump` says the noise is impulsive (few large jumps).
     pub impulsive: bool,
@@ -250,12 +250,37 @@ pub const IMPULSIVE_TAIL_MIN_VERTICES: usize = 1000;
 /// of the vertices 0.0136–0.048 (70 inputs), but on bumpy spheres whose bumps are at most
 /// three edges wide 0.0026–0.021 (20).
 pub const IMPULSIVE_SPIKE_SHARE: f64 = 0.008;
+/// On a mesh of [`SPIKY_FINE_MIN_VERTICES`] vertices and more the input reads spiky above this
+/// [`Estimate::spike_share`] (0.37%) instead: there no shape's own bends stand alone. Gaussian
+/// noise gave at most 0.33% on 150 inputs of 1.0k–135k vertices (112 generated; the 18
+/// Gaussian ones of `../shared/data` up to 0.11%; 20 outside, airplane, bone, cow and two
+/// bunnies, up to 0.22%). Sparse impulsive noise on bumpy spheres whose bumps are under three
+/// edges wide gave 0.26–0.57% (7 inputs of 3.5k–6.1k vertices, 5–30% moved), 6 of them over
+/// 0.37%. 5 of those 6 came out worse than their input (10.0–18.2° from 3.4–9.0°); read spiky
+/// they keep their unmoved vertices and come out at 2.4–8.9°, all better than it (the sixth,
+/// 30% moved, keeps none: 18.2° → 18.1° from 18.9°). The threshold sits in the gap, near its
+/// geometric middle.
+pub const SPIKY_SHARE_FINE: f64 = 0.0037;
+/// See [`SPIKY_SHARE_FINE`]: the vertex count from which it holds, the one from which the
+/// tail test is made too ([`IMPULSIVE_TAIL_MIN_VERTICES`]). Coarse shapes read up to 3.9%
+/// under Gaussian noise (a 26-vertex cube), their bends standing alone.
+pub const SPIKY_FINE_MIN_VERTICES: usize = IMPULSIVE_TAIL_MIN_VERTICES;
 /// Fewer spikes than this never read as spiky, whatever their share: on a coarse mesh one or
 /// two spikes are chance (Gaussian noise gave one or two on 26–107 vertices, 0.9–3.8% of them,
 /// and keeping the rest left a 26-vertex cube at its input's 11.8° instead of 3.1°; at most
 /// two on all 136 Gaussian inputs of 26–600 vertices), while impulsive noise on 10% of 130–600
 /// vertices gave 3–14 on 15 of 20.
 pub const SPIKY_MIN_COUNT: usize = 3;
+
+/// The [`Estimate::spike_share`] over which a mesh of `n_vertices` vertices reads spiky:
+/// [`IMPULSIVE_SPIKE_SHARE`], or [`SPIKY_SHARE_FINE`] from [`SPIKY_FINE_MIN_VERTICES`].
+pub fn spiky_share(n_vertices: usize) -> f64 {
+    if n_vertices >= SPIKY_FINE_MIN_VERTICES {
+        SPIKY_SHARE_FINE
+    } else {
+        IMPULSIVE_SPIKE_SHARE
+    }
+}
 
 /// The check behind keeping a spiky input's unmoved vertices ([`spike_candidates`],
 /// [`missed_spikes`]): the output's signed displacement from the input
@@ -624,7 +649,8 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         || flatness >= 0.5
             && stats.n_vertices >= IMPULSIVE_TAIL_MIN_VERTICES
             && stats.height_tail > IMPULSIVE_TAIL_RATIO;
-    let spiky = stats.spike_share > IMPULSIVE_SPIKE_SHARE && stats.spike_count >= SPIKY_MIN_COUNT;
+    let spiky =
+        stats.spike_share > spiky_share(stats.n_vertices) && stats.spike_count >= SPIKY_MIN_COUNT;
     // Under Gaussian noise α reads the detrended offsets too: where the surface turns faster
     // than a quadric over the two-ring follows, they still read the noise. (Not under impulsive
     // noise, whose median vertex did not move: there the ring median takes the bend and the

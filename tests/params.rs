@@ -1493,3 +1493,44 @@ fn single_vertices_off_a_bumpy_surface_read_as_plain_are_kept_where_they_were() 
         );
     }
 }
+
+#[test]
+fn a_fine_mesh_whose_bumps_hide_most_spikes_still_reads_spiky_and_keeps_its_unmoved_vertices() {
+    // Bumps under three edges wide (frequency 20 on a 6.9k-face sphere) hide most of the
+    // moved vertices: 5% moved leave spikes on about 0.5% of the vertices, under the coarse
+    // meshes' threshold of 0.8%. Read as Gaussian, the plain smoothing took the bumps (15.9°
+    // from an input at 3.4°).
+    let clean = generate::bumpy_sphere(24, 0.03, 20.0);
+    let input = add_noise(
+        &clean,
+        &NoiseOptions {
+            sigma: 0.5,
+            mode: NoiseMode::Impulsive,
+            fraction: 0.05,
+            seed: 23,
+        },
+    )
+    .expect("noise");
+    let problem = Problem::new(&input, "bumpy").expect("problem");
+    let e = problem.estimate;
+    let n = problem.topology.n_vertices;
+    assert!(n >= params::SPIKY_FINE_MIN_VERTICES, "{n}");
+    assert!(
+        e.spike_share > params::spiky_share(n) && e.spike_share < params::IMPULSIVE_SPIKE_SHARE,
+        "{e:?}"
+    );
+    assert!(e.spiky && problem.spike_candidates.is_some(), "{e:?}");
+    let default = run_default(&problem);
+    assert!(
+        default.report.impulse_kept.is_some(),
+        "{:?}",
+        default.report
+    );
+    let before = msae_deg_of(&input, &clean);
+    let after = msae_deg(default, &input, &clean);
+    eprintln!("fine bumps, 5% moved: input {before:.3}°, output {after:.3}°");
+    // 2.84° measured.
+    assert!(after < 0.9 * before, "{before:.3}° -> {after:.3}°");
+    // On a coarse mesh the same share is a shape's own bends, not noise.
+    assert_eq!(params::spiky_share(999), params::IMPULSIVE_SPIKE_SHARE);
+}
