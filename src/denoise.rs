@@ -247,8 +247,10 @@ impl Problem {
             crate::params::FEATURE_PASSES,
         );
         let normal_spread = crate::params::normal_spread(&geometry.areas, &smooth);
+        let facing = crate::params::facing(&geometry.areas, &geometry.normals);
         // The erosion test costs 56 more averaging rounds; piecewise-flat shapes do not use it.
-        let erosion = (crate::params::flatness(normal_spread) < 1.0)
+        let erosion = (crate::params::flatness(crate::params::cap_spread(normal_spread, facing))
+            < 1.0)
             .then(|| crate::params::erosion(&topology, &geometry, &normals_in, &smooth));
         let geometric = erosion.is_some().then(|| {
             crate::params::geometric_erosion(
@@ -279,6 +281,7 @@ impl Problem {
                 total_length,
                 n_jump_edges: topology.jump_edges.len(),
                 normal_spread,
+                facing,
                 erosion,
                 geometric_erosion: geometric.map(|g| g.0),
                 curvature_jump: geometric.map(|g| g.1),

@@ -95,6 +95,10 @@ pub struct Estimate {
     /// [`normal_spread`] of the averaged normals: near 0 for a few planes (CAD), ≈ 0.7 for a
     /// scanned organic shape, ≈ 0.8–0.9 for a sphere.
     pub normal_spread: f64,
+    /// [`facing`] of the input: 0 for a closed surface, towards 1 for one that faces one way
+    /// (a single-view scan). The flatness reads the spread over the cap of directions such a
+    /// surface can cover ([`cap_spread`]).
+    pub facing: f64,
     /// [`erosion`] of the input: ≈ 0.5 where averaging removes only noise (a surface with no
     /// detail at the scale of the noise), ≥ 0.7 where it also erodes detail. `None` where
     /// not needed (piecewise-flat shapes).
@@ -599,7 +603,10 @@ pub struct InputStatistics {
     pub total_length: f64,
     /// Number of jump edges (interior edges with two faces).
     pub n_jump_edges: usize,
+    /// [`normal_spread`] of the averaged normals.
     pub normal_spread: f64,
+    /// [`facing`] of the input's faces.
+    pub facing: f64,
     pub erosion: Option<f64>,
     pub geometric_erosion: Option<f64>,
     pub curvature_jump: Option<f64>,
@@ -643,7 +650,7 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
     } else {
         0.0
     };
-    let flatness = flatness(stats.normal_spread);
+    let flatness = flatness(cap_spread(stats.normal_spread, stats.facing));
     let impulsive = jump_ratio > IMPULSIVE_RATIO
         || height_ratio > IMPULSIVE_HEIGHT_RATIO && jump_ratio > IMPULSIVE_RATIO_WITH_HEIGHT
         || flatness >= 0.5
@@ -689,6 +696,7 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         median_jump,
         tail_fraction,
         normal_spread: stats.normal_spread,
+        facing: stats.facing,
         erosion: stats.erosion,
         geometric_erosion: stats.geometric_erosion,
         curvature_jump: stats.curvature_jump,
@@ -1220,6 +1228,57 @@ pub fn normal_spread(areas: &[f64], n: &[V3]) -> f64 {
         })
         .sum();
     entropy.exp() / bins.len() as f64
+}
+
+/// How much a surface faces one way: `‖Σ_f a_f n_f‖ / Σ_f a_f` over its faces (areas `areas`,
+/// unit normals `n`). A closed surface's area vectors sum to zero, noisy or not, so it reads 0
+/// (bunny's few holes 0.016); an open one's sum is its boundary's own (Stokes), which the
+/// noise hardly moves (the face scan: 0.72 clean, 0.70 under σ = 0.1, the noise adding area).
+/// A spherical cap of half-angle θ₀ reads (1 + cos θ₀) / 2, and
+/// the share of the sphere of directions it covers is 1 minus that; a plane reads 1. A
+/// single-view scan of a face (166k faces) reads 0.72.
+pub fn facing(areas: &[f64], n: &[V3]) -> f64 {
+    let mut sum = [0.0f64; 3];
+    let mut total = 0.0;
+    for (&a, v) in areas.iter().zip(n) {
+        if !(a.is_finite() && v.iter().all(|c| c.is_finite())) {
+            continue;
+        }
+        for c in 0..3 {
+            sum[c] += a * v[c];
+        }
+        total += a;
+    }
+    if total > 0.0 {
+        (crate::operators::norm(sum) / total).min(1.0)
+    } else {
+        0.0
+    }
+}
+
+/// [`facing`] up to which [`cap_spread`] leaves the spread as it is (a closed surface with a
+/// few holes).
+pub const FACING_MIN: f64 = 0.05;
+/// The smallest cap (share of the sphere of directions, 0.1: a half-angle of 37°, 86 of the
+/// histogram's 864 bins) [`cap_spread`] reads a spread against: below it the bins are too
+/// few to tell a curved surface from a plane's noise.
+pub const CAP_MIN: f64 = 0.1;
+
+/// A [`normal_spread`] read against the directions the surface can cover: over the share
+/// `1 − facing` of the sphere ([`facing`]; at least [`CAP_MIN`]) instead of the whole
+/// sphere, at most 1; as it is up to [`FACING_MIN`]. A one-sided surface (a single-view scan)
+/// fills at most its cap, so a smooth one read against the whole sphere looks like a few
+/// planes: the face scan's spread is 0.216 (fully piecewise-flat, the CAD branch: 5.31° under
+/// σ = 0.1, the smooth branch 3.88°), over its cap 0.72. Closed surfaces are not changed. Only
+/// the flatness reads it: the CAD branch's α keeps the spread itself
+/// ([`CAD_ALPHA_GAUSSIAN`]), fitted on closed shapes (a gently bent open sheet, facing 0.87,
+/// came out at 0.96° with α from the spread over its cap against 0.53°).
+pub fn cap_spread(spread: f64, facing: f64) -> f64 {
+    if facing <= FACING_MIN {
+        spread
+    } else {
+        (spread / (1.0 - facing).max(CAP_MIN)).min(1.0)
+    }
 }
 
 /// Averaging passes at which [`erosion`] reads the residual (after the first

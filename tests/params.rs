@@ -97,6 +97,45 @@ fn normal_spread_counts_planes_not_faces() {
 }
 
 #[test]
+fn a_surface_that_faces_one_way_reads_its_spread_over_its_cap() {
+    // Closed: the area vectors sum to zero, noise or not, and the spread is read as it is.
+    let sphere = generate::sphere(24);
+    let e = estimate(&noisy(&sphere, 0.2, NoiseMode::Normal, 3));
+    assert!(e.facing < 1e-9, "sphere facing {}", e.facing);
+    // Its upper half: open, facing one way. The normals fill only their hemisphere, so
+    // against the whole sphere they look like a few planes; over the hemisphere they do not.
+    let mut half = sphere.clone();
+    half.faces.retain(|f| {
+        f.iter()
+            .map(|&v| sphere.positions[v as usize][2])
+            .sum::<f64>()
+            > 0.0
+    });
+    let e = estimate(&noisy(&half, 0.2, NoiseMode::Normal, 3));
+    eprintln!(
+        "hemisphere: facing {:.3}, spread {:.3}, over its cap {:.3}, flatness {:.2}",
+        e.facing,
+        e.normal_spread,
+        params::cap_spread(e.normal_spread, e.facing),
+        e.flatness
+    );
+    assert!(
+        (e.facing - 0.5).abs() < 0.05,
+        "hemisphere facing {}",
+        e.facing
+    );
+    assert!(params::flatness(e.normal_spread) > 0.5, "{e:?}");
+    assert!(e.flatness < 0.01, "{e:?}");
+    // A plane faces one way wholly; its cap is read at CAP_MIN.
+    let up = [[0.0, 0.0, 1.0]; 2];
+    assert!((params::facing(&[1.0, 2.0], &up) - 1.0).abs() < 1e-12);
+    assert_eq!(params::cap_spread(0.2, params::FACING_MIN), 0.2);
+    assert!((params::cap_spread(0.2, 0.5) - 0.4).abs() < 1e-12);
+    assert!((params::cap_spread(0.02, 1.0) - 0.02 / params::CAP_MIN).abs() < 1e-12);
+    assert_eq!(params::cap_spread(0.9, 0.5), 1.0);
+}
+
+#[test]
 fn noisy_cad_shapes_are_flat_and_smooth_ones_are_not() {
     for (name, mesh) in [
         ("cube", generate::cube(24)),
