@@ -250,10 +250,19 @@ fn print_summary(s: &Summary) {
     );
     if let Some(e) = &r.estimate {
         println!(
-            "surface: {} (flatness {:.2} from normal spread {:.3}, plainness {:.2} from erosion {}), {} noise, height noise {:.3} (median) / {:.3} (rms) of the edge length",
+            "surface: {} (flatness {:.2} from normal spread {:.3}{}, plainness {:.2} from erosion {}), {} noise, height noise {:.3} (median) / {:.3} (rms) of the edge length",
             e.surface(),
             e.flatness,
             e.normal_spread,
+            if e.facing > tvdenoise::params::FACING_MIN {
+                format!(
+                    ", {:.3} over the cap of directions of a surface facing one way by {:.2}",
+                    tvdenoise::params::cap_spread(e.normal_spread, e.facing),
+                    e.facing
+                )
+            } else {
+                String::new()
+            },
             e.plainness,
             e.erosion.map_or("not needed".to_string(), |g| format!("{g:.3}")),
             if e.impulsive { "impulsive" } else { "Gaussian" },
