@@ -104,6 +104,35 @@ pub fn bumpy_sphere(n: usize, height: f64, frequency: f64) -> Mesh {
     m
 }
 
+/// The faces of `mesh` whose vertices all satisfy `keep`, the vertices they use renumbered in
+/// their order (no vertex left unreferenced).
+pub fn faces_where(mesh: &Mesh, keep: impl Fn(&[f64; 3]) -> bool) -> Mesh {
+    let mut index = vec![u32::MAX; mesh.positions.len()];
+    let mut positions = Vec::new();
+    let mut faces = Vec::new();
+    for f in &mesh.faces {
+        if !f.iter().all(|&v| keep(&mesh.positions[v as usize])) {
+            continue;
+        }
+        faces.push(f.map(|v| {
+            let i = &mut index[v as usize];
+            if *i == u32::MAX {
+                *i = positions.len() as u32;
+                positions.push(mesh.positions[v as usize]);
+            }
+            *i
+        }));
+    }
+    Mesh::new(positions, faces)
+}
+
+/// A single-view scan's kind of surface: the front half (z ≥ 0) of a [`bumpy_sphere`], open
+/// along its rim. Its normals fill one hemisphere of directions only, as a scanned face's or
+/// relief's do (see [`crate::params::facing`]).
+pub fn scan(n: usize, height: f64, frequency: f64) -> Mesh {
+    faces_where(&bumpy_sphere(n, height, frequency), |p| p[2] >= -1e-12)
+}
+
 /// A torus of radii 1 (centre to tube centre) and `tube`, as `n` × `m` quads split in two
 /// (`n` around the axis, `m` around the tube): a plain surface whose curvature varies, and is
 /// negative on the inner side, where a sphere's is one constant. Faces = 2 n m.

@@ -1,5 +1,6 @@
 //! The project's own shapes: the planar block, the torus, the capped cylinder, the surfaces of
-//! revolution (cone, lens, bullet, shaft) and the jitter that makes irregular meshes.
+//! revolution (cone, lens, bullet, shaft), the one-sided scan and the jitter that makes
+//! irregular meshes.
 
 use tvdenoise::generate;
 use tvdenoise::operators::Geometry;
@@ -94,6 +95,42 @@ fn the_torus_is_closed_oriented_and_on_its_radii() {
         let out = [c[0] - axis[0], c[1] - axis[1], c[2]];
         assert!(out[0] * nrm[0] + out[1] * nrm[1] + out[2] * nrm[2] > 0.0);
     }
+}
+
+#[test]
+fn the_scan_is_the_bumpy_spheres_front_half_open_and_facing_one_way() {
+    let (n, h, f) = (24, 0.03, 12.0);
+    let whole = generate::bumpy_sphere(n, h, f);
+    let scan = generate::scan(n, h, f);
+    // Every vertex used, all in front, each one of the whole's.
+    let (t, g) = geometry(&scan);
+    let mut used = vec![false; scan.n_vertices()];
+    for face in &scan.faces {
+        for &v in face {
+            used[v as usize] = true;
+        }
+    }
+    assert!(used.iter().all(|&u| u), "unreferenced vertices");
+    assert!(scan.positions.iter().all(|p| p[2] >= -1e-12));
+    assert!(scan.positions.iter().all(|p| whole.positions.contains(p)));
+    // About half the faces, open along one rim, manifold.
+    let half = whole.n_faces() as f64 / 2.0;
+    assert!(
+        (scan.n_faces() as f64 - half).abs() < 0.1 * half,
+        "{}",
+        scan.n_faces()
+    );
+    assert!(t.n_boundary_edges > 0);
+    assert_eq!(t.n_nonmanifold_edges, 0);
+    assert_eq!(
+        scan.n_vertices() as i64 - t.edges.len() as i64 + scan.n_faces() as i64,
+        1
+    );
+    // It faces one way (a hemisphere reads 0.5), where the whole sphere reads 0.
+    let facing = tvdenoise::params::facing(&g.areas, &g.normals);
+    assert!((facing - 0.5).abs() < 0.05, "{facing}");
+    let (_, gw) = geometry(&whole);
+    assert!(tvdenoise::params::facing(&gw.areas, &gw.normals) < 1e-9);
 }
 
 #[test]

@@ -104,13 +104,7 @@ fn a_surface_that_faces_one_way_reads_its_spread_over_its_cap() {
     assert!(e.facing < 1e-9, "sphere facing {}", e.facing);
     // Its upper half: open, facing one way. The normals fill only their hemisphere, so
     // against the whole sphere they look like a few planes; over the hemisphere they do not.
-    let mut half = sphere.clone();
-    half.faces.retain(|f| {
-        f.iter()
-            .map(|&v| sphere.positions[v as usize][2])
-            .sum::<f64>()
-            > 0.0
-    });
+    let half = generate::scan(24, 0.0, 12.0);
     let e = estimate(&noisy(&half, 0.2, NoiseMode::Normal, 3));
     eprintln!(
         "hemisphere: facing {:.3}, spread {:.3}, over its cap {:.3}, flatness {:.2}",

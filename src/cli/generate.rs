@@ -18,6 +18,9 @@ pub enum Shape {
     Sphere,
     /// A unit sphere with bumps (--bump-height, --bumps): smooth, with detail.
     BumpySphere,
+    /// The front half (z ≥ 0) of the bumpy sphere, open along its rim: a surface that faces
+    /// one way, as a single-view scan does.
+    Scan,
     /// A torus of radii 1 and --tube (--n cells around the tube, 2.5 n around the axis):
     /// smooth, no detail, curvature that varies.
     Torus,
@@ -52,10 +55,10 @@ pub struct Args {
     /// Instead of --n, aim for about this many faces.
     #[arg(long)]
     pub faces: Option<usize>,
-    /// bumpy-sphere: height of the bumps (radius 1).
+    /// bumpy-sphere, scan: height of the bumps (radius 1).
     #[arg(long, default_value_t = 0.03)]
     pub bump_height: f64,
-    /// bumpy-sphere: their frequency f (bumps about π / f wide).
+    /// bumpy-sphere, scan: their frequency f (bumps about π / f wide).
     #[arg(long, default_value_t = 12.0)]
     pub bumps: f64,
     /// torus: radius of the tube (the torus's own radius is 1).
@@ -109,7 +112,7 @@ pub fn run(args: Args) -> Result<()> {
         Shape::Cube => generate::cube(n),
         Shape::Block => generate::block(n),
         Shape::Sphere => generate::sphere(n),
-        Shape::BumpySphere => {
+        Shape::BumpySphere | Shape::Scan => {
             let height_ok = args.bump_height.is_finite() && args.bump_height.abs() < 0.5;
             let bumps_ok = args.bumps.is_finite() && args.bumps > 0.0;
             if !height_ok || !bumps_ok {
@@ -121,7 +124,11 @@ pub fn run(args: Args) -> Result<()> {
                     ),
                 ));
             }
-            generate::bumpy_sphere(n, args.bump_height, args.bumps)
+            if matches!(args.shape, Shape::Scan) {
+                generate::scan(n, args.bump_height, args.bumps)
+            } else {
+                generate::bumpy_sphere(n, args.bump_height, args.bumps)
+            }
         }
         Shape::Torus => {
             if !(args.tube.is_finite() && args.tube > 0.0 && args.tube < 1.0) {
