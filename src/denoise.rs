@@ -249,8 +249,7 @@ impl Problem {
         let normal_spread = crate::params::normal_spread(&geometry.areas, &smooth);
         let facing = crate::params::facing(&geometry.areas, &geometry.normals);
         // The erosion test costs 56 more averaging rounds; piecewise-flat shapes do not use it.
-        let erosion = (crate::params::flatness(crate::params::cap_spread(normal_spread, facing))
-            < 1.0)
+        let erosion = (crate::params::surface_flatness(normal_spread, facing) < 1.0)
             .then(|| crate::params::erosion(&topology, &geometry, &normals_in, &smooth));
         let geometric = erosion.is_some().then(|| {
             crate::params::geometric_erosion(

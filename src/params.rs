@@ -138,7 +138,8 @@ pub struct Estimate {
     /// umbrella offsets).
     pub spike_share: f64,
     /// [`Estimate::spike_share`] over [`spiky_share`] (0.8%, 0.37% on a fine mesh), with at
-    /// least [`SPIKY_MIN_COUNT`] spikes: single vertices stand off the surface, as impulsive noise leaves them.
+    /// least [`SPIKY_MIN_COUNT`] spikes: single vertices stand off the surface, as impulsive
+    /// noise leaves them.
     pub spiky: bool,
     /// True when `mean_jump / median_jump` says the noise is impulsive (few large jumps).
     pub impulsive: bool,
@@ -650,7 +651,7 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
     } else {
         0.0
     };
-    let flatness = flatness(cap_spread(stats.normal_spread, stats.facing));
+    let flatness = surface_flatness(stats.normal_spread, stats.facing);
     let impulsive = jump_ratio > IMPULSIVE_RATIO
         || height_ratio > IMPULSIVE_HEIGHT_RATIO && jump_ratio > IMPULSIVE_RATIO_WITH_HEIGHT
         || flatness >= 0.5
@@ -1234,9 +1235,8 @@ pub fn normal_spread(areas: &[f64], n: &[V3]) -> f64 {
 /// unit normals `n`). A closed surface's area vectors sum to zero, noisy or not, so it reads 0
 /// (bunny's few holes 0.016); an open one's sum is its boundary's own (Stokes), which the
 /// noise hardly moves (the face scan: 0.72 clean, 0.70 under σ = 0.1, the noise adding area).
-/// A spherical cap of half-angle θ₀ reads (1 + cos θ₀) / 2, and
-/// the share of the sphere of directions it covers is 1 minus that; a plane reads 1. A
-/// single-view scan of a face (166k faces) reads 0.72.
+/// A spherical cap of half-angle θ₀ reads (1 + cos θ₀) / 2, and the share of the sphere of
+/// directions it covers is 1 minus that; a plane reads 1.
 pub fn facing(areas: &[f64], n: &[V3]) -> f64 {
     let mut sum = [0.0f64; 3];
     let mut total = 0.0;
@@ -1279,6 +1279,12 @@ pub fn cap_spread(spread: f64, facing: f64) -> f64 {
     } else {
         (spread / (1.0 - facing).max(CAP_MIN)).min(1.0)
     }
+}
+
+/// The flatness the rule reads: [`flatness`] of the [`cap_spread`] of `normal_spread` for a
+/// surface of [`facing`] `facing`.
+pub fn surface_flatness(normal_spread: f64, facing: f64) -> f64 {
+    flatness(cap_spread(normal_spread, facing))
 }
 
 /// Averaging passes at which [`erosion`] reads the residual (after the first
