@@ -100,8 +100,8 @@ fn errors_name_the_file_exit_non_zero_and_write_nothing() {
 }
 
 #[test]
-fn generate_aims_a_surface_of_revolution_at_the_faces_asked_for() {
-    for (shape, faces) in [("cone", 3000usize), ("shaft", 20000)] {
+fn generate_aims_a_surface_of_revolution_and_the_scan_at_the_faces_asked_for() {
+    for (shape, faces) in [("cone", 3000usize), ("shaft", 20000), ("scan", 10000)] {
         let out = tmp(&format!("{shape}_{faces}.obj"));
         let _ = std::fs::remove_file(&out);
         let o = bin()

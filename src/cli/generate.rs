@@ -104,6 +104,8 @@ pub fn run(args: Args) -> Result<()> {
             let trial = revolved(args.shape, 24).map_or(1, |m| m.n_faces()).max(1);
             ((24.0 * (f as f64 / trial as f64).sqrt()).round() as usize).max(2)
         }
+        // Half of the sphere's 12 n² faces.
+        (Shape::Scan, Some(f)) => ((f as f64 / 6.0).sqrt().round() as usize).max(1),
         (_, Some(f)) => ((f as f64 / 12.0).sqrt().round() as usize).max(1),
         (_, None) => args.n,
     };
