@@ -247,7 +247,12 @@ impl Problem {
             crate::params::FEATURE_PASSES,
         );
         let normal_spread = crate::params::normal_spread(&geometry.areas, &smooth);
-        let facing = crate::params::facing(&geometry.areas, &geometry.normals);
+        // Faces not oriented alike sum to nothing of the shape: read as closed.
+        let facing = if topology.n_inconsistent_edges == 0 {
+            crate::params::facing(&geometry.areas, &geometry.normals)
+        } else {
+            0.0
+        };
         // The erosion test costs 56 more averaging rounds; piecewise-flat shapes do not use it.
         let erosion = (crate::params::surface_flatness(normal_spread, facing) < 1.0)
             .then(|| crate::params::erosion(&topology, &geometry, &normals_in, &smooth));

@@ -1236,7 +1236,9 @@ pub fn normal_spread(areas: &[f64], n: &[V3]) -> f64 {
 /// (bunny's few holes 0.016); an open one's sum is its boundary's own (Stokes), which the
 /// noise hardly moves (the face scan: 0.72 clean, 0.70 under σ = 0.1, the noise adding area).
 /// A spherical cap of half-angle θ₀ reads (1 + cos θ₀) / 2, and the share of the sphere of
-/// directions it covers is 1 minus that; a plane reads 1.
+/// directions it covers is 1 minus that; a plane reads 1. Only for faces oriented alike: where
+/// some are flipped the sum says nothing of the shape, and [`crate::denoise::Problem`] reads
+/// such a mesh as closed (facing 0).
 pub fn facing(areas: &[f64], n: &[V3]) -> f64 {
     let mut sum = [0.0f64; 3];
     let mut total = 0.0;

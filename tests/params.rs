@@ -120,6 +120,25 @@ fn a_surface_that_faces_one_way_reads_its_spread_over_its_cap() {
     );
     assert!(params::flatness(e.normal_spread) > 0.5, "{e:?}");
     assert!(e.flatness < 0.01, "{e:?}");
+    // The same half with the faces of one side (x > 0) flipped: they are not oriented alike.
+    // Their raw sum still reads as facing one way, but says nothing of the shape, so the mesh
+    // is read as a closed surface's.
+    let mut flipped = half.clone();
+    for f in flipped.faces.iter_mut() {
+        if f.iter()
+            .map(|&v| half.positions[v as usize][0])
+            .sum::<f64>()
+            > 0.0
+        {
+            f.swap(1, 2);
+        }
+    }
+    let t = tvdenoise::topology::Topology::new(flipped.n_vertices(), &flipped.faces);
+    let g = tvdenoise::operators::Geometry::new(&t, &flipped.positions, &flipped.faces);
+    assert!(t.n_inconsistent_edges > 0);
+    assert!(params::facing(&g.areas, &g.normals) > 0.3);
+    let e = estimate(&noisy(&flipped, 0.2, NoiseMode::Normal, 3));
+    assert_eq!(e.facing, 0.0, "{e:?}");
     // A plane faces one way wholly; its cap is read at CAP_MIN.
     let up = [[0.0, 0.0, 1.0]; 2];
     assert!((params::facing(&[1.0, 2.0], &up) - 1.0).abs() < 1e-12);
