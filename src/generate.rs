@@ -104,26 +104,16 @@ pub fn bumpy_sphere(n: usize, height: f64, frequency: f64) -> Mesh {
     m
 }
 
-/// The faces of `mesh` whose vertices all satisfy `keep`, the vertices they use renumbered in
-/// their order (no vertex left unreferenced).
+/// The faces of `mesh` whose vertices all satisfy `keep`, alone ([`Mesh::sub_mesh`]).
 pub fn faces_where(mesh: &Mesh, keep: impl Fn(&[f64; 3]) -> bool) -> Mesh {
-    let mut index = vec![u32::MAX; mesh.positions.len()];
-    let mut positions = Vec::new();
-    let mut faces = Vec::new();
-    for f in &mesh.faces {
-        if !f.iter().all(|&v| keep(&mesh.positions[v as usize])) {
-            continue;
-        }
-        faces.push(f.map(|v| {
-            let i = &mut index[v as usize];
-            if *i == u32::MAX {
-                *i = positions.len() as u32;
-                positions.push(mesh.positions[v as usize]);
-            }
-            *i
-        }));
-    }
-    Mesh::new(positions, faces)
+    let faces: Vec<u32> = (0..mesh.faces.len() as u32)
+        .filter(|&f| {
+            mesh.faces[f as usize]
+                .iter()
+                .all(|&v| keep(&mesh.positions[v as usize]))
+        })
+        .collect();
+    mesh.sub_mesh(&faces).0
 }
 
 /// A single-view scan's kind of surface: the front half (z ≥ 0) of a [`bumpy_sphere`], open

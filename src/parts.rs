@@ -118,28 +118,13 @@ impl Prepared {
         for (f, &p) in label.iter().enumerate() {
             faces_of[group[p as usize]].push(f as u32);
         }
-        let mut local = vec![u32::MAX; nv];
         let mut used = vec![false; nv];
         let mut parts = Vec::with_capacity(n_groups);
         for (k, faces) in faces_of.into_iter().enumerate() {
-            let mut vertices: Vec<u32> =
-                faces.iter().flat_map(|&f| mesh.faces[f as usize]).collect();
-            vertices.sort_unstable();
-            vertices.dedup();
-            for (i, &v) in vertices.iter().enumerate() {
-                local[v as usize] = i as u32;
+            let (sub_mesh, vertices) = mesh.sub_mesh(&faces);
+            for &v in &vertices {
                 used[v as usize] = true;
             }
-            let sub_mesh = Mesh::new(
-                vertices
-                    .iter()
-                    .map(|&v| mesh.positions[v as usize])
-                    .collect(),
-                faces
-                    .iter()
-                    .map(|&f| mesh.faces[f as usize].map(|v| local[v as usize]))
-                    .collect(),
-            );
             let part_context = format!("{context} (part {} of {n_groups})", k + 1);
             let problem =
                 Problem::with_fold_orientation(&sub_mesh, &part_context, opts.repair_folds)?;

@@ -31,6 +31,30 @@ impl Mesh {
         }
     }
 
+    /// The mesh of the faces `faces` (indices into [`Mesh::faces`]) alone: the vertices they
+    /// use, in the order of their indices here, renumbered from 0 (none left unreferenced).
+    /// Returns it with those vertices' indices here, to map its results back.
+    pub fn sub_mesh(&self, faces: &[u32]) -> (Mesh, Vec<u32>) {
+        let mut vertices: Vec<u32> = faces.iter().flat_map(|&f| self.faces[f as usize]).collect();
+        vertices.sort_unstable();
+        vertices.dedup();
+        let mut local = vec![u32::MAX; self.positions.len()];
+        for (i, &v) in vertices.iter().enumerate() {
+            local[v as usize] = i as u32;
+        }
+        let mesh = Mesh::new(
+            vertices
+                .iter()
+                .map(|&v| self.positions[v as usize])
+                .collect(),
+            faces
+                .iter()
+                .map(|&f| self.faces[f as usize].map(|v| local[v as usize]))
+                .collect(),
+        );
+        (mesh, vertices)
+    }
+
     /// Number of vertices.
     pub fn n_vertices(&self) -> usize {
         self.positions.len()
