@@ -475,6 +475,11 @@ pub struct DenoiseReport {
     /// for moved ones: [`Problem::spike_candidates`] less the output's spikes, or
     /// [`Problem::impulse_candidates`] where the input does not read spiky).
     pub impulse_kept: Option<usize>,
+    /// How many vertices the input proves unmoved ([`crate::params::exactly_unmoved`]: on
+    /// two neighbouring faces of one exact plane), where any are. They keep their input
+    /// positions: with the vertices another reading keeps, or alone where none does (counted
+    /// in [`DenoiseReport::impulse_kept`] too).
+    pub exact_kept: Option<usize>,
     /// Whether the first pass was run again at r × [`crate::params::IMPULSE_R_FACTOR`]
     /// (impulsive noise on a surface whose first output has detail; α and r above are those).
     pub impulse_restart: bool,
@@ -934,6 +939,32 @@ fn run_rule(
         &mut report,
     )?;
     report.n_folded_input = problem.n_folded_input;
+    // The vertices the input proves unmoved ([`crate::params::exactly_unmoved`]: on two
+    // faces of one exact plane) are kept by every keep below, and alone where no other
+    // reading keeps any.
+    let exact = opts
+        .trust_faces
+        .then(|| {
+            crate::params::exactly_unmoved(
+                &problem.topology,
+                &problem.faces,
+                &problem.positions,
+                &problem.geometry.normals,
+            )
+        })
+        .filter(|exact| {
+            let proved = exact.iter().filter(|&&u| u).count();
+            proved as f64 >= crate::params::EXACT_MIN_SHARE * exact.len() as f64 && proved > 0
+        });
+    report.exact_kept = exact.as_ref().map(|x| x.iter().filter(|&&u| u).count());
+    let with_exact = |mut unmoved: Vec<bool>| {
+        if let Some(exact) = &exact {
+            for (u, &x) in unmoved.iter_mut().zip(exact) {
+                *u |= x;
+            }
+        }
+        unmoved
+    };
     // Two-phase impulse removal: the vertices the noise did not move keep their input
     // positions (not with Sun et al.'s update as published), and the moved ones are fitted to
     // them ([`keep_unmoved`]). Where the input does not read spiky, by the umbrella offsets'
@@ -958,6 +989,7 @@ fn run_rule(
         report.impulse_detail = Some(detail);
         if crate::params::detail_plainness(detail) < 0.5 {
             let unmoved: Vec<bool> = moved.iter().map(|&m| !m).collect();
+            let unmoved = with_exact(unmoved);
             report.impulse_kept = Some(keep_unmoved(problem, &normals, &mut positions, &unmoved));
         }
     }
@@ -980,7 +1012,7 @@ fn run_rule(
                 problem,
                 &normals,
                 &mut positions,
-                &check.unmoved,
+                &with_exact(check.unmoved.clone()),
             ));
         } else if opts.alpha.is_none()
             && opts.r.is_none()
@@ -1013,6 +1045,11 @@ fn run_rule(
             report.alpha = alpha;
             report.r = r;
         }
+    }
+    // Where nothing was kept (a shape of planes, or one too coarse to read the moved vertices
+    // by their offsets), the proved ones alone.
+    if let (None, Some(exact)) = (report.impulse_kept, &exact) {
+        report.impulse_kept = Some(keep_unmoved(problem, &normals, &mut positions, exact));
     }
     if positions.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
         return Err(Error::solver(

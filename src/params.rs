@@ -405,6 +405,88 @@ pub fn impulse_candidates(offsets: &[Option<f64>], median: f64) -> Vec<bool> {
         .collect()
 }
 
+/// Two neighbouring faces whose input normals lie within this angle (radians) of each other
+/// are two halves of one exact plane, untouched by the noise ([`exactly_unmoved`]). A vertex
+/// moved off that plane by a thousandth of an edge tilts its faces by about 10⁻³. The
+/// rounding of a file's coordinates tilts exact planes apart too: `../shared/data`'s fandisk
+/// (coordinates to 10⁻⁷) proves 2,872 vertices at 10⁻⁵ and 2,522 at 10⁻⁶, of the 5,827 the
+/// noise left. Files written with fewer digits read fewer exact planes, or none, and are
+/// denoised as before where they read none.
+pub const EXACT_PLANE_RAD: f64 = 1e-5;
+
+/// A pair of coplanar neighbours proves its four vertices unmoved only where they stand in
+/// general position: each end of the shared edge at least this share of the opposite vertices'
+/// distance off the line through them ([`exactly_unmoved`]). Where an end `q` stands on that
+/// line, the two faces are the plane through the line and the other end `p`, wherever `p` is:
+/// on a regular grid a moved vertex and two neighbours on one grid line through a third make
+/// two faces exactly coplanar. Near the line, `p`'s move tilts them apart only by about this
+/// share of its tilt. On a generated 6×6 block with 5% of the vertices moved, the bare pair
+/// test kept 8 of the 15 moved ones at their noisy positions (0.33° → 2.93°); at a share of
+/// 0.01 a 6.9k-face bumpy sphere with 5% moved still proved two moved vertices, an end 0.017
+/// off the line (their faces 6.6·10⁻⁶ apart); at 0.1 none on the inputs measured but one of
+/// fandisk's, moved by 0.001 of an edge.
+pub const EXACT_PLANE_SPAN: f64 = 0.1;
+
+/// The proved vertices ([`exactly_unmoved`]) are kept only where they are at least this
+/// share of the vertices: fewer prove too little to trust, since a noisy input can hold a
+/// plane by chance. bunny under isotropic noise of σ = 0.2 (`../shared/data`, 34.8k vertices)
+/// has four moved vertices of one quad on one plane to 2.5·10⁻⁷ of an edge, and keeping them
+/// took it from 6.165° to 6.171°. The impulsive inputs measured that prove the fewest are the
+/// CAD airplane (0.7%: 49 of 7k, none moved), generated lenses (1.9–2.1%) and bunny (0.4%).
+pub const EXACT_MIN_SHARE: f64 = 0.001;
+
+/// The vertices the input proves unmoved: those of two neighbouring faces whose input normals
+/// agree within [`EXACT_PLANE_RAD`] and whose four vertices stand in general position
+/// ([`EXACT_PLANE_SPAN`]). Then any three of them fix the plane and the fourth lies on it,
+/// which noise that moves it off the surface by a share σ of an edge leaves to a chance of
+/// about 10⁻⁴ / σ. Noise that moves every vertex (Gaussian, isotropic) leaves no such pair,
+/// so nothing is marked; impulsive noise leaves most of a shape of planes exact. This is the
+/// detection of the two-phase scheme ([`impulse_candidates`]) where the umbrella offsets
+/// cannot tell: on a shape of planes the unmoved vertices' offsets are zero on the planes and
+/// large on the creases, so their median says nothing, and on a coarse shape every vertex sits
+/// on a crease. Inconsistently oriented neighbours compare as [`crate::operators::jump`] does
+/// (one normal turned), and a face without area (zero normal) proves nothing.
+pub fn exactly_unmoved(
+    topo: &Topology,
+    faces: &[[u32; 3]],
+    positions: &[V3],
+    normals: &[V3],
+) -> Vec<bool> {
+    use crate::operators::{cross, sub};
+    let mut unmoved = vec![false; topo.n_vertices];
+    // How far `p` stands off the line through `s` and `t`, over |t − s|.
+    let off_line = |p: V3, s: V3, t: V3| {
+        let st = sub(t, s);
+        norm(cross(sub(p, s), st)) / dot(st, st).max(f64::MIN_POSITIVE)
+    };
+    for (e, j) in topo
+        .jump_edges
+        .iter()
+        .zip(crate::operators::jump(topo, normals))
+    {
+        let [f, g] = e.faces.map(|f| f as usize);
+        let unit = |n: V3| (dot(n, n) - 1.0).abs() < 1e-6;
+        if e.nonmanifold || !unit(normals[f]) || !unit(normals[g]) || norm(j) >= EXACT_PLANE_RAD {
+            continue;
+        }
+        let [p, q] = topo.edges[e.edge as usize].map(|v| v as usize);
+        let opposite =
+            |face: &[u32; 3]| face.iter().map(|&v| v as usize).find(|&v| v != p && v != q);
+        let (Some(s), Some(t)) = (opposite(&faces[f]), opposite(&faces[g])) else {
+            continue;
+        };
+        let x = |v: usize| positions[v];
+        if off_line(x(p), x(s), x(t)) >= EXACT_PLANE_SPAN
+            && off_line(x(q), x(s), x(t)) >= EXACT_PLANE_SPAN
+        {
+            for v in [p, q, s, t] {
+                unmoved[v] = true;
+            }
+        }
+    }
+    unmoved
+}
+
 /// Range of x over which the printed cubics (16), (17) are used; outside it they turn over
 /// (both go negative near x = 5000), so α is extended in proportion to x and r held.
 const X_FIT_MIN: f64 = 350.0;
