@@ -459,14 +459,18 @@ pub fn exactly_unmoved(
         let st = sub(t, s);
         norm(cross(sub(p, s), st)) / dot(st, st).max(f64::MIN_POSITIVE)
     };
-    for (e, j) in topo
-        .jump_edges
-        .iter()
-        .zip(crate::operators::jump(topo, normals))
-    {
+    // One edge at a time, with no per-edge buffer: on a 4M-face mesh a buffer of the jumps
+    // alone would hold 144 MB.
+    for e in &topo.jump_edges {
         let [f, g] = e.faces.map(|f| f as usize);
         let unit = |n: V3| (dot(n, n) - 1.0).abs() < 1e-6;
-        if e.nonmanifold || !unit(normals[f]) || !unit(normals[g]) || norm(j) >= EXACT_PLANE_RAD {
+        if e.nonmanifold || !unit(normals[f]) || !unit(normals[g]) {
+            continue;
+        }
+        // The jump of [`crate::operators::jump`]: the second normal turned where the two
+        // faces wind opposite ways.
+        let jump: V3 = std::array::from_fn(|k| normals[f][k] - e.sign * normals[g][k]);
+        if norm(jump) >= EXACT_PLANE_RAD {
             continue;
         }
         let [p, q] = topo.edges[e.edge as usize].map(|v| v as usize);
