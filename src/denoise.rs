@@ -952,10 +952,7 @@ fn run_rule(
                 &problem.geometry.normals,
             )
         })
-        .filter(|exact| {
-            let proved = exact.iter().filter(|&&u| u).count();
-            proved as f64 >= crate::params::EXACT_MIN_SHARE * exact.len() as f64 && proved > 0
-        });
+        .filter(|exact| exact.contains(&true));
     report.exact_kept = exact.as_ref().map(|x| x.iter().filter(|&&u| u).count());
     let with_exact = |mut unmoved: Vec<bool>| {
         if let Some(exact) = &exact {

@@ -427,20 +427,30 @@ pub const EXACT_PLANE_RAD: f64 = 1e-5;
 /// fandisk's, moved by 0.001 of an edge.
 pub const EXACT_PLANE_SPAN: f64 = 0.1;
 
-/// The proved vertices ([`exactly_unmoved`]) are kept only where they are at least this
-/// share of the vertices: fewer prove too little to trust, since a noisy input can hold a
-/// plane by chance. bunny under isotropic noise of σ = 0.2 (`../shared/data`, 34.8k vertices)
-/// has four moved vertices of one quad on one plane to 2.5·10⁻⁷ of an edge, and keeping them
-/// took it from 6.165° to 6.171°. The impulsive inputs measured that prove the fewest are the
-/// CAD airplane (0.7%: 49 of 7k, none moved), generated lenses (1.9–2.1%) and bunny (0.4%).
-pub const EXACT_MIN_SHARE: f64 = 0.001;
+/// A vertex that stands in one exact pair only ([`exactly_unmoved`]) is proved only where the
+/// vertices in one pair or more are at least this share of the mesh; in two pairs or more, it
+/// is proved always. Two faces that share an edge are coplanar where their dihedral angle is
+/// zero, one number, so noise that moves every vertex leaves a pair within
+/// [`EXACT_PLANE_RAD`] at a rate of about that angle over the noise's per edge. In
+/// `../shared/data` bunny under σ = 0.1 along the normals has 28 vertices in such pairs
+/// (0.08%), igea under σ = 0.3 8 and bunny under isotropic σ = 0.2 4; a generated bumpy sphere
+/// under σ = 0.1 has 4 (0.12%). Kept, bunny's 4 took it from 6.165° to 6.171°, since every
+/// other vertex is then fitted to them. Two pairs at one vertex need two such chances, and
+/// none of those inputs has one. Under impulsive noise single pairs are much of the proof:
+/// a plane's edge (fandisk's creases) and planes of one quad (a torus of revolution). In two
+/// pairs only, fandisk proved 2,390 vertices instead of 2,872 (0.614° → 0.653°) and a
+/// 1,280-face torus with 5% moved came out at 0.376° instead of 0.314°. The generated
+/// impulsive inputs whose single pairs count read 5–96% (fandisk 44%); those whose planes are
+/// few read 0.7% (the CAD airplane) to about 2% (lenses), and keep their vertices in two pairs.
+pub const EXACT_SINGLE_SHARE: f64 = 0.05;
 
 /// The vertices the input proves unmoved: those of two neighbouring faces whose input normals
 /// agree within [`EXACT_PLANE_RAD`] and whose four vertices stand in general position
 /// ([`EXACT_PLANE_SPAN`]). Then any three of them fix the plane and the fourth lies on it,
 /// which noise that moves it off the surface by a share σ of an edge leaves to a chance of
-/// about 10⁻⁴ / σ. Noise that moves every vertex (Gaussian, isotropic) leaves no such pair,
-/// so nothing is marked; impulsive noise leaves most of a shape of planes exact. This is the
+/// about 10⁻⁴ / σ. Noise that moves every vertex (Gaussian, isotropic) leaves such pairs
+/// only by chance, and a vertex needs two of them unless pairs are common
+/// ([`EXACT_SINGLE_SHARE`]); impulsive noise leaves most of a shape of planes exact. This is the
 /// detection of the two-phase scheme ([`impulse_candidates`]) where the umbrella offsets
 /// cannot tell: on a shape of planes the unmoved vertices' offsets are zero on the planes and
 /// large on the creases, so their median says nothing, and on a coarse shape every vertex sits
@@ -453,7 +463,8 @@ pub fn exactly_unmoved(
     normals: &[V3],
 ) -> Vec<bool> {
     use crate::operators::{cross, sub};
-    let mut unmoved = vec![false; topo.n_vertices];
+    // How many exact pairs each vertex stands in.
+    let mut pairs = vec![0u8; topo.n_vertices];
     // How far `p` stands off the line through `s` and `t`, over |t − s|.
     let off_line = |p: V3, s: V3, t: V3| {
         let st = sub(t, s);
@@ -484,11 +495,19 @@ pub fn exactly_unmoved(
             && off_line(x(q), x(s), x(t)) >= EXACT_PLANE_SPAN
         {
             for v in [p, q, s, t] {
-                unmoved[v] = true;
+                pairs[v] = pairs[v].saturating_add(1);
             }
         }
     }
-    unmoved
+    // A vertex in one pair only is taken where such vertices are too many to be chance
+    // ([`EXACT_SINGLE_SHARE`]); in two or more, always.
+    let single = pairs.iter().filter(|&&k| k >= 1).count();
+    let need = if single as f64 >= EXACT_SINGLE_SHARE * pairs.len() as f64 {
+        1
+    } else {
+        2
+    };
+    pairs.into_iter().map(|k| k >= need).collect()
 }
 
 /// Range of x over which the printed cubics (16), (17) are used; outside it they turn over

@@ -1704,17 +1704,43 @@ fn a_shape_of_planes_under_impulsive_noise_keeps_the_vertices_its_exact_planes_p
     assert!(exact_on(&gaussian).iter().all(|&u| !u));
     let problem = Problem::new(&gaussian, "block").expect("problem");
     assert_eq!(run_default(&problem).report.exact_kept, None);
-    // One plane by chance (two faces put back on theirs) proves too few to be trusted on a
-    // mesh of 8k vertices.
+    // One plane by chance (two faces put back on theirs: one exact pair) proves nothing on a
+    // mesh of 8k vertices; a plane of three faces (two pairs at a vertex) does.
     let clean = generate::block(32);
     let mut gaussian = noisy(&clean, 0.1, NoiseMode::Normal, 11);
     let quad = [gaussian.faces[0], gaussian.faces[1]];
     for v in quad.iter().flatten() {
         gaussian.positions[*v as usize] = clean.positions[*v as usize];
     }
-    let proved = exact_on(&gaussian).iter().filter(|&&u| u).count();
-    assert!(proved >= 4, "{proved}");
-    assert!((proved as f64) < params::EXACT_MIN_SHARE * gaussian.n_vertices() as f64);
+    assert!(exact_on(&gaussian).iter().all(|&u| !u));
+    let problem = Problem::new(&gaussian, "block").expect("problem");
+    assert_eq!(run_default(&problem).report.exact_kept, None);
+    let mut plane = noisy(&clean, 0.1, NoiseMode::Normal, 11);
+    let normal = |f: [u32; 3]| {
+        let [a, b, c] = f.map(|v| clean.positions[v as usize]);
+        let n = tvdenoise::operators::cross(
+            tvdenoise::operators::sub(b, a),
+            tvdenoise::operators::sub(c, a),
+        );
+        let l = tvdenoise::operators::norm(n);
+        n.map(|x| x / l)
+    };
+    // The faces around the quad's first on its plane, put back: a small exact plane.
+    let patch: Vec<[u32; 3]> = plane
+        .faces
+        .iter()
+        .copied()
+        .filter(|f| {
+            f.iter().any(|v| quad[0].contains(v))
+                && tvdenoise::operators::dot(normal(*f), normal(quad[0])) > 0.999
+        })
+        .collect();
+    assert!(patch.len() >= 3, "{}", patch.len());
+    for v in patch.iter().flatten() {
+        plane.positions[*v as usize] = clean.positions[*v as usize];
+    }
+    let proved = exact_on(&plane).iter().filter(|&&u| u).count();
+    assert!(proved >= 2, "{proved}");
     let problem = Problem::new(&gaussian, "block").expect("problem");
     assert_eq!(run_default(&problem).report.exact_kept, None);
 }
