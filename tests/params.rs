@@ -20,6 +20,20 @@ fn noisy(mesh: &Mesh, sigma: f64, mode: NoiseMode, seed: u64) -> Mesh {
     .expect("noise")
 }
 
+/// `mesh` under impulsive noise of σ = 0.5: `fraction` of the vertices moved.
+fn impulsive(mesh: &Mesh, fraction: f64, seed: u64) -> Mesh {
+    add_noise(
+        mesh,
+        &NoiseOptions {
+            sigma: 0.5,
+            mode: NoiseMode::Impulsive,
+            fraction,
+            seed,
+        },
+    )
+    .expect("noise")
+}
+
 /// Mean face-normal angle (degrees) of a run's output against the clean mesh.
 fn msae_deg(d: tvdenoise::denoise::Denoised, input: &Mesh, clean: &Mesh) -> f64 {
     let m = d.into_mesh(input);
@@ -1659,16 +1673,7 @@ fn a_shape_of_planes_under_impulsive_noise_keeps_the_vertices_its_exact_planes_p
         ("cylinder", generate::cylinder(12, 4, 1.0, 2.0)),
     ];
     for (name, clean) in &shapes {
-        let input = add_noise(
-            clean,
-            &NoiseOptions {
-                sigma: 0.5,
-                mode: NoiseMode::Impulsive,
-                fraction: 0.05,
-                seed: 11,
-            },
-        )
-        .expect("noise");
+        let input = impulsive(clean, 0.05, 11);
         let moved: Vec<bool> = (0..clean.n_vertices())
             .map(|v| input.positions[v] != clean.positions[v])
             .collect();
@@ -1751,16 +1756,7 @@ fn where_the_spikes_are_read_the_vertices_the_planes_prove_unmoved_are_kept_too(
     // take the vertices next to its creases for moved ones, so they were fitted with the
     // moved ones (0.749° from an input at 3.449°; with the proved ones kept, 0.333°).
     let clean = generate::cad_part(24);
-    let input = add_noise(
-        &clean,
-        &NoiseOptions {
-            sigma: 0.5,
-            mode: NoiseMode::Impulsive,
-            fraction: 0.05,
-            seed: 37,
-        },
-    )
-    .expect("noise");
+    let input = impulsive(&clean, 0.05, 37);
     let problem = Problem::new(&input, "part").expect("problem");
     let candidates = problem.spike_candidates.clone().expect("spiky");
     let exact = exact_on(&input);
