@@ -985,8 +985,7 @@ fn run_rule(
         });
         report.impulse_detail = Some(detail);
         if crate::params::detail_plainness(detail) < 0.5 {
-            let unmoved: Vec<bool> = moved.iter().map(|&m| !m).collect();
-            let unmoved = with_exact(unmoved);
+            let unmoved = with_exact(moved.iter().map(|&m| !m).collect());
             report.impulse_kept = Some(keep_unmoved(problem, &normals, &mut positions, &unmoved));
         }
     }
@@ -1009,7 +1008,7 @@ fn run_rule(
                 problem,
                 &normals,
                 &mut positions,
-                &with_exact(check.unmoved.clone()),
+                &with_exact(check.unmoved),
             ));
         } else if opts.alpha.is_none()
             && opts.r.is_none()
