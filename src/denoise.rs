@@ -480,6 +480,9 @@ pub struct DenoiseReport {
     /// positions: with the vertices another reading keeps, or alone where none does (counted
     /// in [`DenoiseReport::impulse_kept`] too).
     pub exact_kept: Option<usize>,
+    /// Whether the proved vertices were kept alone: no other reading kept any
+    /// ([`DenoiseReport::exact_kept`]).
+    pub exact_alone: bool,
     /// Whether the first pass was run again at r × [`crate::params::IMPULSE_R_FACTOR`]
     /// (impulsive noise on a surface whose first output has detail; α and r above are those).
     pub impulse_restart: bool,
@@ -1046,6 +1049,7 @@ fn run_rule(
     // by their offsets), the proved ones alone.
     if let (None, Some(exact)) = (report.impulse_kept, &exact) {
         report.impulse_kept = Some(keep_unmoved(problem, &normals, &mut positions, exact));
+        report.exact_alone = true;
     }
     if positions.iter().any(|p| p.iter().any(|c| !c.is_finite())) {
         return Err(Error::solver(

@@ -1694,6 +1694,7 @@ fn a_shape_of_planes_under_impulsive_noise_keeps_the_vertices_its_exact_planes_p
         let problem = Problem::new(&input, name).expect("problem");
         let default = run_default(&problem);
         assert_eq!(default.report.exact_kept, Some(proved), "{name}");
+        assert!(default.report.exact_alone, "{name}");
         // Nothing else read the moved vertices: the proved ones are all that is kept.
         let kept = default.report.impulse_kept.expect("kept");
         assert_eq!(kept, proved, "{name}");
@@ -1768,6 +1769,8 @@ fn where_the_spikes_are_read_the_vertices_the_planes_prove_unmoved_are_kept_too(
     let default = run_default(&problem);
     let r = &default.report;
     assert_eq!(r.exact_kept, Some(exact.iter().filter(|&&u| u).count()));
+    // Kept with the spikes' reading, not alone.
+    assert!(!r.exact_alone && r.missed_spikes.is_some());
     let out = default.into_mesh(&input);
     assert!(
         (0..exact.len()).all(|v| !exact[v] || out.positions[v] == input.positions[v]),

@@ -334,6 +334,10 @@ fn print_summary(s: &Summary) {
         );
     }
     match (r.impulse_kept, r.missed_spikes) {
+        (Some(kept), _) if r.exact_alone => println!(
+            "exact planes: {kept} of {} vertices stand on two neighbouring faces of one exact plane, so the noise did not move them: they keep their input positions and the others are fitted to them",
+            r.n_vertices
+        ),
         (Some(kept), None) => println!(
             "impulsive noise on a surface with detail ({:.3e} on the output): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them{}",
             r.impulse_detail.unwrap_or(0.0),
@@ -363,6 +367,9 @@ fn print_summary(s: &Summary) {
             }
         }
         (None, None) => {}
+    }
+    if let (Some(exact), Some(_), false) = (r.exact_kept, r.impulse_kept, r.exact_alone) {
+        println!("exact planes: {exact} of the kept vertices stand on two neighbouring faces of one exact plane");
     }
     if let Some([plain, detailed, target]) = r.detail_displacements {
         println!(
