@@ -470,11 +470,11 @@ pub fn exactly_unmoved(
         let st = sub(t, s);
         norm(cross(sub(p, s), st)) / dot(st, st).max(f64::MIN_POSITIVE)
     };
+    let unit = |n: V3| (dot(n, n) - 1.0).abs() < 1e-6;
     // One edge at a time, with no per-edge buffer: on a 4M-face mesh a buffer of the jumps
     // alone would hold 144 MB.
     for e in &topo.jump_edges {
         let [f, g] = e.faces.map(|f| f as usize);
-        let unit = |n: V3| (dot(n, n) - 1.0).abs() < 1e-6;
         if e.nonmanifold || !unit(normals[f]) || !unit(normals[g]) {
             continue;
         }
@@ -501,8 +501,8 @@ pub fn exactly_unmoved(
     }
     // A vertex in one pair only is taken where such vertices are too many to be chance
     // ([`EXACT_SINGLE_SHARE`]); in two or more, always.
-    let single = pairs.iter().filter(|&&k| k >= 1).count();
-    let need = if single as f64 >= EXACT_SINGLE_SHARE * pairs.len() as f64 {
+    let in_pairs = pairs.iter().filter(|&&k| k >= 1).count();
+    let need = if in_pairs as f64 >= EXACT_SINGLE_SHARE * pairs.len() as f64 {
         1
     } else {
         2
