@@ -194,6 +194,57 @@ fn weights_are_fixed_after_the_reweight_iterations() {
 }
 
 #[test]
+fn the_stop_is_read_only_from_the_min_iterations_on() {
+    use tvdenoise::filter::{FilterParams, NormalFilter};
+    let (_, noisy) = noisy_cube();
+    let problem = Problem::new(&noisy, "cube").unwrap();
+    let run_with = |min_iterations: usize| {
+        let params = FilterParams {
+            alpha: problem.estimate.alpha,
+            r: problem.estimate.r,
+            reweight_iterations: 40,
+            min_iterations,
+            ..FilterParams::default()
+        };
+        let mut f = NormalFilter::new(&problem.topology, &problem.geometry, params).unwrap();
+        f.run(&problem.normals_in, |_| {}).unwrap().1
+    };
+    // The paper's stop: the first iteration under ε.
+    let free = run_with(0);
+    assert!(free.converged && free.iterations > 1, "{free:?}");
+    assert!(free.final_change < 1e-5, "{free:?}");
+    // Held past it: the run goes on to the given iteration, and stops under ε there or later.
+    let min = free.iterations + 5;
+    let held = run_with(min);
+    assert!(held.converged, "{held:?}");
+    assert!(held.iterations >= min, "{} < {min}", held.iterations);
+    assert!(held.final_change < 1e-5, "{held:?}");
+}
+
+#[test]
+fn the_restarts_keep_the_stop_their_parameters_were_fitted_to() {
+    let opts = DenoiseOptions::default();
+    assert_eq!(opts.min_iterations, tvdenoise::filter::MIN_ITERATIONS);
+    assert!(opts.min_iterations > 0);
+    let restart = opts.restart_stop();
+    assert_eq!(restart.min_iterations, 0);
+    assert_eq!(
+        restart.reweight_iterations,
+        tvdenoise::denoise::RESTART_REWEIGHT_ITERATIONS
+    );
+    // Everything else is the options' own.
+    assert_eq!(
+        DenoiseOptions {
+            reweight_iterations: opts.reweight_iterations,
+            min_iterations: opts.min_iterations,
+            ..restart.clone()
+        }
+        .filter_params(1.0, 1.0),
+        opts.filter_params(1.0, 1.0)
+    );
+}
+
+#[test]
 fn cholesky_and_cg_agree() {
     let (_, noisy) = noisy_cube();
     let problem = Problem::new(&noisy, "cube").unwrap();

@@ -30,9 +30,14 @@ pub struct MethodArgs {
     pub eps: f64,
     /// ALM iterations that recompute the weights w_e (eq. 9) from the current normals; they
     /// stay fixed after. Not in the paper (it recomputes them every iteration: give the
-    /// --max-iters value for that); see README "Parameters".
+    /// --max-iters value for that, with --min-iters 0); see README "Parameters".
     #[arg(long = "reweight-iters", default_value_t = tvdenoise::filter::REWEIGHT_ITERATIONS)]
     pub reweight_iters: usize,
+    /// ALM iterations run before the ε stop is read (the paper: 0). Not in the paper: the
+    /// change of an iteration whose weights moved says little of convergence; see README
+    /// "Parameters". The restarts of the default rule read it at every iteration.
+    #[arg(long = "min-iters", default_value_t = tvdenoise::filter::MIN_ITERATIONS)]
+    pub min_iters: usize,
     /// Sun et al. vertex-update iterations.
     #[arg(long = "vertex-iters", default_value_t = 35)]
     pub vertex_iters: usize,
@@ -84,6 +89,7 @@ impl MethodArgs {
             max_iterations: self.max_iters,
             eps: self.eps,
             reweight_iterations: self.reweight_iters,
+            min_iterations: self.min_iters,
             vertex_iterations: self.vertex_iters,
             solver: self.solver,
             backend: self.backend,
@@ -458,12 +464,13 @@ fn print_summary(s: &Summary) {
     }
     println!("backend: {}, solver: {}", r.backend, r.solver);
     println!(
-        "normal filter: {} pass{}, {} ALM iterations in all ({}; weights recomputed in the first {} of each pass), final ||N^k - N^(k-1)||^2_V = {:.3e}, {} CG iterations (max relative residual {:.1e})",
+        "normal filter: {} pass{}, {} ALM iterations in all ({}; weights recomputed in the first {} of each pass, no stop before iteration {}), final ||N^k - N^(k-1)||^2_V = {:.3e}, {} CG iterations (max relative residual {:.1e})",
         r.passes,
         if r.passes == 1 { "" } else { "es" },
         r.iterations,
         if r.converged { "converged" } else { "iteration cap" },
         r.reweight_iterations,
+        r.min_iterations,
         r.final_change,
         r.cg_iterations,
         r.cg_max_residual

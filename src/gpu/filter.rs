@@ -1444,7 +1444,7 @@ impl<'a> GpuFilter<'a> {
                     "the GPU normal filter diverged (non-finite normals)",
                 ));
             }
-            if change < self.params.eps {
+            if self.params.stops(k, change) {
                 report.converged = true;
                 result_in_prev = !last;
                 break;
