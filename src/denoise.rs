@@ -133,17 +133,6 @@ impl Default for DenoiseOptions {
 }
 
 impl DenoiseOptions {
-    /// These options with the stop the restarts' parameters were fitted to: the weights
-    /// recomputed for [`RESTART_REWEIGHT_ITERATIONS`] and the ε stop read at every
-    /// iteration.
-    pub fn restart_stop(&self) -> DenoiseOptions {
-        DenoiseOptions {
-            reweight_iterations: RESTART_REWEIGHT_ITERATIONS,
-            min_iterations: 0,
-            ..self.clone()
-        }
-    }
-
     /// Checks the options' domains (α, r, iteration counts) before any work.
     pub fn validate(&self) -> Result<()> {
         self.filter_params(1.0, 1.0).validate()?;
@@ -181,14 +170,6 @@ impl DenoiseOptions {
         }
     }
 }
-
-/// The weights' recomputations of every restart (planar, curved, plain, detailed, impulse
-/// and dense impulse, with their refinement passes), whose ε stop is read at every
-/// iteration ([`DenoiseOptions::restart_stop`]): the stop their parameters were fitted to.
-/// With the first pass's stop ([`crate::filter::MIN_ITERATIONS`]) a capped cylinder's curved
-/// restart under σ = 0.2 came out at 1.36° (0.72° with this one), and an ellipsoid's plain
-/// restart at 1.48° (1.05°).
-pub const RESTART_REWEIGHT_ITERATIONS: usize = 40;
 
 /// A mesh prepared for filtering: connectivity, the normalised positions and geometry, and
 /// the noisy normals `N_in`.
@@ -551,9 +532,9 @@ pub struct DenoiseReport {
     pub final_change: f64,
     pub cg_iterations: usize,
     pub cg_max_residual: f64,
-    /// ALM iterations that recomputed the weights (eq. 9) before they were fixed, and those
-    /// run before the ε stop was read (in the passes that left the output).
+    /// ALM iterations that recomputed the weights (eq. 9) before they were fixed.
     pub reweight_iterations: usize,
+    /// ALM iterations run before the ε stop was read.
     pub min_iterations: usize,
     pub vertex_iterations: usize,
     /// Seconds: preparing the mesh (topology, geometry, estimate).
@@ -794,7 +775,6 @@ fn run_rule(
             report.alpha = alpha;
             report.r = r;
             report.planar_restart = true;
-            opts_out = opts.restart_stop();
             opts_out.eps = crate::params::planar_eps(opts.eps, q);
             report.eps = opts_out.eps;
             if q >= 0.5 {
@@ -902,7 +882,6 @@ fn run_rule(
                 }
                 if let Restarted::Kept(n, p) = outcome {
                     (alpha, r) = restart_params;
-                    opts_out = opts_out.restart_stop();
                     if kind == RestartKind::Plain {
                         report.plain_restart = true;
                     } else if kind == RestartKind::Impulse {
@@ -945,7 +924,6 @@ fn run_rule(
                     report.displacements = plain_tried;
                     if let Restarted::Kept(n, p) = outcome {
                         (alpha, r) = detailed;
-                        opts_out = opts_out.restart_stop();
                         report.detail_restart = true;
                         (normals, positions) = (n, p);
                     }
@@ -960,8 +938,6 @@ fn run_rule(
     }
     // Refinement passes (not in the paper): the previous output is the new input, α grows.
     report.output_passes = opts_out.passes;
-    report.reweight_iterations = opts_out.reweight_iterations;
-    report.min_iterations = opts_out.min_iterations;
     (normals, positions) = refine(
         problem,
         (normals, positions),
@@ -1055,9 +1031,6 @@ fn run_rule(
             // and r at `DENSE_IMPULSE_FACTOR` of theirs.
             let f = crate::params::DENSE_IMPULSE_FACTOR;
             (alpha, r) = (alpha * f, r * f);
-            let opts_out = opts_out.restart_stop();
-            report.reweight_iterations = opts_out.reweight_iterations;
-            report.min_iterations = opts_out.min_iterations;
             // The discarded run's convergence says nothing about the output, and its normals
             // and positions are not needed any more: freed before the run.
             report.converged = true;
@@ -1197,8 +1170,7 @@ fn restart(
     let first = candidate.positions;
     let converged = report.converged;
     report.converged = true;
-    let opts = opts.restart_stop();
-    let (normals, positions) = run_pass(problem, alpha, r, &opts, device, progress, report)?;
+    let (normals, positions) = run_pass(problem, alpha, r, opts, device, progress, report)?;
     let (d, mut keep) = discrepancy(problem, first, &positions);
     let mut faceted = false;
     report.displacements = Some(d);

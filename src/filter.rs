@@ -19,16 +19,16 @@ use crate::solver::{CgSolver, CholeskySolver, NSolver, SolveStats, SolverKind, S
 use crate::topology::Topology;
 use rayon::prelude::*;
 
-/// Default of [`FilterParams::reweight_iterations`], with [`MIN_ITERATIONS`]: measured on
-/// the 21 inputs of `../shared/data` and on 40 inputs made from five meshes outside it
-/// (README "Parameters"), 20 against 15, 25 and 30, and against 40 with the ε stop read at
-/// every iteration (the rule before, which the restarts keep:
-/// [`crate::denoise::RESTART_REWEIGHT_ITERATIONS`]).
-pub const REWEIGHT_ITERATIONS: usize = 20;
+/// Default of [`FilterParams::reweight_iterations`]: measured on the 21 inputs of
+/// `../shared/data` (README "Parameters"): 25, 30 and 40 all lowered the mean error against
+/// reweighting every iteration; 40 lowered it most.
+pub const REWEIGHT_ITERATIONS: usize = 40;
 
-/// Default of [`FilterParams::min_iterations`]: the ε stop is read once the weights are
-/// fixed ([`REWEIGHT_ITERATIONS`]).
-pub const MIN_ITERATIONS: usize = REWEIGHT_ITERATIONS;
+/// Default of [`FilterParams::min_iterations`]: 0, the paper's stop. Holding the stop to
+/// iteration 20 (with the weights held after 20) was measured as the default and left out
+/// (README "Parameters"): better on meshes outside `../shared/data`, worse on it and on
+/// generated shapes whose restarts and keeps are read on the first pass's output.
+pub const MIN_ITERATIONS: usize = 0;
 
 /// Parameters of Algorithm 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -48,13 +48,13 @@ pub struct FilterParams {
     /// (and the result) jumped with tiny changes of α or r; with them fixed the rest is a
     /// convex weighted-TV problem whose ALM settles. `>= max_iterations` is the paper exactly.
     pub reweight_iterations: usize,
-    /// ALM iterations run before the ε stop is read (the paper: 0). Not in the paper: while
-    /// the weights move, the change `‖N^k − N^{k−1}‖²_V` measures edges switching across the
-    /// shrinkage threshold as much as convergence, and where it dipped under ε by chance the
-    /// run stopped there, so the output jumped with α and r. On an airplane with 10% of its
+    /// ALM iterations run before the ε stop is read (the paper, and the default: 0). While the
+    /// weights move, the change `‖N^k − N^{k−1}‖²_V` measures edges switching across the
+    /// shrinkage threshold as much as convergence, and where it dips under ε by chance the
+    /// run stops there, so the output can jump with α and r. On an airplane with 10% of its
     /// vertices moved by σ = 0.5 (r = 0.0875) it dipped to 0.98·10⁻⁵ at α = 145.7 (1.29°)
-    /// and to 1.005·10⁻⁵ at α = 142, which ran on to 2.19°; read once the weights are fixed,
-    /// α = 130–160 give 1.35–1.54°.
+    /// and to 1.005·10⁻⁵ at α = 142, which ran on to 2.19°; with 20 here and the weights
+    /// held after 20, α = 130–160 give 1.35–1.54°.
     pub min_iterations: usize,
     /// N-subproblem solver.
     pub solver: SolverKind,

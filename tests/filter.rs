@@ -222,29 +222,6 @@ fn the_stop_is_read_only_from_the_min_iterations_on() {
 }
 
 #[test]
-fn the_restarts_keep_the_stop_their_parameters_were_fitted_to() {
-    let opts = DenoiseOptions::default();
-    assert_eq!(opts.min_iterations, tvdenoise::filter::MIN_ITERATIONS);
-    assert!(opts.min_iterations > 0);
-    let restart = opts.restart_stop();
-    assert_eq!(restart.min_iterations, 0);
-    assert_eq!(
-        restart.reweight_iterations,
-        tvdenoise::denoise::RESTART_REWEIGHT_ITERATIONS
-    );
-    // Everything else is the options' own.
-    assert_eq!(
-        DenoiseOptions {
-            reweight_iterations: opts.reweight_iterations,
-            min_iterations: opts.min_iterations,
-            ..restart.clone()
-        }
-        .filter_params(1.0, 1.0),
-        opts.filter_params(1.0, 1.0)
-    );
-}
-
-#[test]
 fn cholesky_and_cg_agree() {
     let (_, noisy) = noisy_cube();
     let problem = Problem::new(&noisy, "cube").unwrap();

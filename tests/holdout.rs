@@ -270,10 +270,10 @@ fn a_coarse_torus_takes_a_later_round_and_comes_out_better_than_the_first_rounds
 #[test]
 fn under_impulsive_noise_the_held_out_vertices_faces_choose_better_than_their_positions() {
     // 1.3k faces, 10% moved by σ = 0.5: the faces around the held-out impulses have clean
-    // input normals; their score takes a quarter of α (0.49°), where the vertices' positions
-    // alone take a quarter of both α and r (1.60°).
+    // input normals; their score takes α / 16 at r / 4 (1.23°), where the vertices' positions
+    // alone take a quarter of α (2.68°; the rule 3.96°).
     let clean = generate::torus(40, 16, 0.4);
-    let input = noisy(&clean, 0.5, NoiseMode::Impulsive, 0.1, 5);
+    let input = noisy(&clean, 0.5, NoiseMode::Impulsive, 0.1, 37);
     let problem = Problem::new(&input, "torus").expect("prepare");
     let checked = denoise(&problem, true);
     let h = checked.report.holdout.clone().expect("the check ran");

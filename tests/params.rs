@@ -85,18 +85,6 @@ fn run_at(problem: &Problem, alpha: f64, r: f64) -> tvdenoise::denoise::Denoised
     tvdenoise::denoise::run(problem, &opts, None, &mut |_| {}).expect("run")
 }
 
-/// [`run_at`] with the stop of the restarts (`DenoiseOptions::restart_stop`): the run a
-/// restart at these parameters makes.
-fn run_at_restart_stop(problem: &Problem, alpha: f64, r: f64) -> tvdenoise::denoise::Denoised {
-    let opts = tvdenoise::denoise::DenoiseOptions {
-        alpha: Some(alpha),
-        r: Some(r),
-        ..Default::default()
-    }
-    .restart_stop();
-    tvdenoise::denoise::run(problem, &opts, None, &mut |_| {}).expect("run")
-}
-
 fn estimate(mesh: &Mesh) -> tvdenoise::params::Estimate {
     Problem::new(mesh, "test").expect("problem").estimate
 }
@@ -352,7 +340,7 @@ fn a_smooth_surface_read_as_detailed_is_restarted_plain_where_the_noise_says_so(
     let err = |d| msae_deg(d, &input, &clean);
     let (plain, detailed) = (err(default), err(given));
     eprintln!("ellipsoid σ = 0.1: restarted plain {plain:.3}°, as read {detailed:.3}°");
-    assert!(plain < 0.65 * detailed, "{plain:.3}° vs {detailed:.3}°");
+    assert!(plain < 0.6 * detailed, "{plain:.3}° vs {detailed:.3}°");
 
     // A coarse bumpy sphere (3.9k faces, bumps four edges wide): its first output reads plain
     // too, but the plain output moves the surface further than the noise did (it takes the
@@ -547,7 +535,7 @@ fn a_curved_restart_that_cuts_facets_is_tried_again_lower() {
         kept <= first,
         "{kept} creases against the first output's {first}"
     );
-    let faceted = run_at_restart_stop(
+    let faceted = run_at(
         &problem,
         report.alpha,
         report.r / params::CURVED_RETRY_R_FACTOR,

@@ -33,9 +33,10 @@ pub struct MethodArgs {
     /// --max-iters value for that, with --min-iters 0); see README "Parameters".
     #[arg(long = "reweight-iters", default_value_t = tvdenoise::filter::REWEIGHT_ITERATIONS)]
     pub reweight_iters: usize,
-    /// ALM iterations run before the ε stop is read (the paper: 0). Not in the paper: the
-    /// change of an iteration whose weights moved says little of convergence; see README
-    /// "Parameters". The restarts of the default rule read it at every iteration.
+    /// ALM iterations run before the ε stop is read (the paper, and the default: 0). The
+    /// change of an iteration whose weights moved says little of convergence; 20, with
+    /// --reweight-iters 20, makes the output follow α and r more smoothly (README
+    /// "Parameters").
     #[arg(long = "min-iters", default_value_t = tvdenoise::filter::MIN_ITERATIONS)]
     pub min_iters: usize,
     /// Sun et al. vertex-update iterations.
@@ -463,14 +464,17 @@ fn print_summary(s: &Summary) {
         }
     }
     println!("backend: {}, solver: {}", r.backend, r.solver);
+    let held = match r.min_iterations {
+        0 => String::new(),
+        m => format!(", no stop before iteration {m}"),
+    };
     println!(
-        "normal filter: {} pass{}, {} ALM iterations in all ({}; weights recomputed in the first {} of each pass, no stop before iteration {}), final ||N^k - N^(k-1)||^2_V = {:.3e}, {} CG iterations (max relative residual {:.1e})",
+        "normal filter: {} pass{}, {} ALM iterations in all ({}; weights recomputed in the first {} of each pass{held}), final ||N^k - N^(k-1)||^2_V = {:.3e}, {} CG iterations (max relative residual {:.1e})",
         r.passes,
         if r.passes == 1 { "" } else { "es" },
         r.iterations,
         if r.converged { "converged" } else { "iteration cap" },
         r.reweight_iterations,
-        r.min_iterations,
         r.final_change,
         r.cg_iterations,
         r.cg_max_residual
