@@ -507,6 +507,41 @@ fn kernels_match_cpu_on_fandisk() {
     check_kernels(&ctx, &problem, "fandisk", GpuOptions::default());
 }
 
+/// The GPU run reads the ε stop only from `min_iterations` on, as the CPU's does: with the
+/// stop held past where the free run ends, both run on to it, and agree on where they stop.
+#[test]
+fn the_gpu_stop_is_held_to_the_min_iterations_as_the_cpus() {
+    let Some(ctx) = context_for_tests("the_gpu_stop_is_held_to_the_min_iterations_as_the_cpus")
+    else {
+        return;
+    };
+    let problem = Problem::new(&synthetic_mesh(), "grid").unwrap();
+    let gpu_run = |min_iterations: usize| {
+        let params = FilterParams {
+            min_iterations,
+            ..params_for(&problem)
+        };
+        let gpu = GpuFilter::new(&ctx, &problem, &params).unwrap();
+        gpu.run(|_| {}).unwrap().1
+    };
+    let free = gpu_run(0);
+    assert!(free.converged && free.iterations > 1, "{free:?}");
+    let min = free.iterations + 4;
+    let held = gpu_run(min);
+    let params = FilterParams {
+        min_iterations: min,
+        ..params_for(&problem)
+    };
+    let mut cpu = NormalFilter::new(&problem.topology, &problem.geometry, params).unwrap();
+    let (_, cpu_held) = cpu.run(&problem.normals_in, |_| {}).unwrap();
+    eprintln!(
+        "stop free at {}, held to {min}: GPU {}, CPU {}",
+        free.iterations, held.iterations, cpu_held.iterations
+    );
+    assert!(held.converged && held.iterations >= min, "{held:?}");
+    assert_eq!(held.iterations, cpu_held.iterations);
+}
+
 /// Forces a 10-workgroups-per-dimension limit so that every dispatch spills into a 2D grid
 /// (with idle workgroups at the end), and checks kernels and a whole run against the 1D one.
 #[test]
