@@ -204,31 +204,63 @@ pub fn inner_q(geom: &Geometry, p: &[V3], q: &[V3]) -> f64 {
         .sum()
 }
 
+/// Terms per partial sum of [`par_sum`].
+pub const SUM_CHUNK: usize = 4096;
+
+/// `Σ_{i < n} term(i)` in parallel, the same to the last bit whatever the number of threads:
+/// partial sums over fixed chunks of [`SUM_CHUNK`] terms, each summed in order, then added
+/// in order. (rayon's own `sum` and `reduce` split the work by how the threads steal it, so
+/// their rounding changed from run to run: igea's outputs differed in their last digits
+/// between two runs of the same binary, and a change near ε could stop one run and not the
+/// other.)
+pub fn par_sum<T>(
+    n: usize,
+    zero: T,
+    term: impl Fn(usize) -> T + Sync,
+    add: impl Fn(T, T) -> T + Sync,
+) -> T
+where
+    T: Copy + Send + Sync,
+{
+    let partials: Vec<T> = (0..n.div_ceil(SUM_CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            (c * SUM_CHUNK..((c + 1) * SUM_CHUNK).min(n)).fold(zero, |acc, i| add(acc, term(i)))
+        })
+        .collect();
+    partials.into_iter().fold(zero, &add)
+}
+
 /// Vectorial total variation (eq. 6): `Σ_e l_e ‖[u]_e‖₂`, the three channels under one norm.
 pub fn total_variation(topo: &Topology, geom: &Geometry, u: &[V3]) -> f64 {
-    topo.jump_edges
-        .par_iter()
-        .zip(&geom.jump_lengths)
-        .map(|(e, &l)| {
+    let edges = &topo.jump_edges;
+    par_sum(
+        edges.len(),
+        0.0,
+        |k| {
+            let e = &edges[k];
             let (a, b) = (u[e.faces[0] as usize], u[e.faces[1] as usize]);
             let j = [
                 a[0] - e.sign * b[0],
                 a[1] - e.sign * b[1],
                 a[2] - e.sign * b[2],
             ];
-            l * norm(j)
-        })
-        .sum()
+            geom.jump_lengths[k] * norm(j)
+        },
+        |x, y| x + y,
+    )
 }
 
-/// `‖u − v‖²_V`, the stopping quantity of Algorithm 1.
+/// `‖u − v‖²_V`, the stopping quantity of Algorithm 1 ([`par_sum`]: the same on any number
+/// of threads).
 pub fn dist2_v(geom: &Geometry, u: &[V3], v: &[V3]) -> f64 {
-    u.par_iter()
-        .zip(v)
-        .zip(&geom.areas)
-        .map(|((a, b), s)| {
-            let d = sub(*a, *b);
-            s * dot(d, d)
-        })
-        .sum()
+    par_sum(
+        u.len().min(v.len()),
+        0.0,
+        |i| {
+            let d = sub(u[i], v[i]);
+            geom.areas[i] * dot(d, d)
+        },
+        |x, y| x + y,
+    )
 }

@@ -278,13 +278,18 @@ impl CgSolver {
     }
 }
 
-/// Per-channel dot products `Σ_i a_i[c] b_i[c]`.
+/// Per-channel dot products `Σ_i a_i[c] b_i[c]`, the same on any number of threads
+/// ([`crate::operators::par_sum`]).
 fn dot3(a: &[V3], b: &[V3]) -> V3 {
-    a.par_iter()
-        .with_min_len(4096)
-        .zip(b)
-        .map(|(x, y)| [x[0] * y[0], x[1] * y[1], x[2] * y[2]])
-        .reduce(|| [0.0; 3], |s, t| [s[0] + t[0], s[1] + t[1], s[2] + t[2]])
+    crate::operators::par_sum(
+        a.len().min(b.len()),
+        [0.0; 3],
+        |i| {
+            let (x, y) = (a[i], b[i]);
+            [x[0] * y[0], x[1] * y[1], x[2] * y[2]]
+        },
+        |s, t| [s[0] + t[0], s[1] + t[1], s[2] + t[2]],
+    )
 }
 
 impl NSolver for CgSolver {
@@ -326,36 +331,41 @@ impl NSolver for CgSolver {
                     step[c] = rz[c] / pq[c];
                 }
             }
-            // One pass: x += a p, r −= a q, z = D⁻¹ r, and the sums r·z, r·r.
-            let (rz_new, rr_new) = x
-                .par_iter_mut()
-                .with_min_len(4096)
-                .zip(&mut self.r)
-                .zip(&mut self.z)
-                .zip(&self.p)
-                .zip(&self.q)
-                .zip(inv)
+            // One pass: x += a p, r −= a q, z = D⁻¹ r, and the sums r·z, r·r (partial sums
+            // over the fixed chunks of `par_sum`, added in order: the same on any number of
+            // threads).
+            let chunk = crate::operators::SUM_CHUNK;
+            let partials: Vec<([f64; 3], [f64; 3])> = x
+                .par_chunks_mut(chunk)
+                .zip(self.r.par_chunks_mut(chunk))
+                .zip(self.z.par_chunks_mut(chunk))
+                .zip(self.p.par_chunks(chunk))
+                .zip(self.q.par_chunks(chunk))
+                .zip(inv.par_chunks(chunk))
                 .map(|(((((x, r), z), p), q), d)| {
                     let mut rz = [0.0; 3];
                     let mut rr = [0.0; 3];
-                    for c in 0..3 {
-                        x[c] += step[c] * p[c];
-                        r[c] -= step[c] * q[c];
-                        z[c] = r[c] * d;
-                        rz[c] = r[c] * z[c];
-                        rr[c] = r[c] * r[c];
+                    for i in 0..x.len() {
+                        for c in 0..3 {
+                            x[i][c] += step[c] * p[i][c];
+                            r[i][c] -= step[c] * q[i][c];
+                            z[i][c] = r[i][c] * d[i];
+                            rz[c] += r[i][c] * z[i][c];
+                            rr[c] += r[i][c] * r[i][c];
+                        }
                     }
                     (rz, rr)
                 })
-                .reduce(
-                    || ([0.0; 3], [0.0; 3]),
-                    |(a, b), (c, d)| {
+                .collect();
+            let (rz_new, rr_new) =
+                partials
+                    .into_iter()
+                    .fold(([0.0; 3], [0.0; 3]), |(a, b), (c, d)| {
                         (
                             [a[0] + c[0], a[1] + c[1], a[2] + c[2]],
                             [b[0] + d[0], b[1] + d[1], b[2] + d[2]],
                         )
-                    },
-                );
+                    });
             rr = rr_new;
             let mut beta = [0.0; 3];
             for c in 0..3 {

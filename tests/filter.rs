@@ -222,6 +222,39 @@ fn the_stop_is_read_only_from_the_min_iterations_on() {
 }
 
 #[test]
+fn the_output_is_the_same_on_any_number_of_threads() {
+    // 19k faces: every parallel sum (the CG's dot products, the ALM's change) runs over
+    // several chunks, and with rayon's own reductions the rounding followed how the threads
+    // split the work (igea's outputs differed in their last digits from run to run).
+    let clean = generate::bumpy_sphere(40, 0.03, 8.0);
+    let noisy = add_noise(
+        &clean,
+        &NoiseOptions {
+            sigma: 0.2,
+            mode: NoiseMode::Normal,
+            fraction: 1.0,
+            seed: 5,
+        },
+    )
+    .unwrap();
+    assert!(noisy.faces.len() > 4 * tvdenoise::operators::SUM_CHUNK);
+    let on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| tvdenoise::denoise(&noisy, &DenoiseOptions::default()).unwrap())
+    };
+    let one = on(1);
+    for threads in [2, 3, 8] {
+        assert!(
+            on(threads).positions == one.positions,
+            "{threads} threads gave another output than one"
+        );
+    }
+}
+
+#[test]
 fn cholesky_and_cg_agree() {
     let (_, noisy) = noisy_cube();
     let problem = Problem::new(&noisy, "cube").unwrap();
