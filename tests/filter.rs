@@ -27,18 +27,23 @@ fn mean_angle(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
     s / a.len() as f64 * 180.0 / std::f64::consts::PI
 }
 
-fn noisy_cube() -> (Mesh, Mesh) {
-    let clean = generate::cube(20); // 2,402 V / 4,800 F as in NOTES.md
-    let noisy = add_noise(
-        &clean,
+/// `clean` with noise of `sigma` mean edge lengths on every vertex.
+fn noisy(clean: &Mesh, sigma: f64, mode: NoiseMode, seed: u64) -> Mesh {
+    add_noise(
+        clean,
         &NoiseOptions {
-            sigma: 0.2,
-            mode: NoiseMode::Normal,
+            sigma,
+            mode,
             fraction: 1.0,
-            seed: 42,
+            seed,
         },
     )
-    .unwrap();
+    .unwrap()
+}
+
+fn noisy_cube() -> (Mesh, Mesh) {
+    let clean = generate::cube(20); // 2,402 V / 4,800 F as in NOTES.md
+    let noisy = noisy(&clean, 0.2, NoiseMode::Normal, 42);
     (clean, noisy)
 }
 
@@ -96,16 +101,7 @@ fn noisy_cube_is_recovered_with_flat_faces_and_sharp_edges() {
 fn a_second_pass_refines_the_first() {
     use tvdenoise::denoise::REFINE_ALPHA_FACTOR;
     let clean = generate::cube(20);
-    let noisy = add_noise(
-        &clean,
-        &NoiseOptions {
-            sigma: 0.3,
-            mode: NoiseMode::Isotropic,
-            fraction: 1.0,
-            seed: 7,
-        },
-    )
-    .unwrap();
+    let noisy = noisy(&clean, 0.3, NoiseMode::Isotropic, 7);
     let problem = Problem::new(&noisy, "cube").unwrap();
     let (alpha, r) = problem.parameters(&DenoiseOptions::default());
     // Sun et al.'s vertex update throughout: the weighted one reads the problem's estimate,
@@ -227,16 +223,7 @@ fn the_output_is_the_same_on_any_number_of_threads() {
     // several chunks, and with rayon's own reductions the rounding followed how the threads
     // split the work (igea's outputs differed in their last digits from run to run).
     let clean = generate::bumpy_sphere(40, 0.03, 8.0);
-    let noisy = add_noise(
-        &clean,
-        &NoiseOptions {
-            sigma: 0.2,
-            mode: NoiseMode::Normal,
-            fraction: 1.0,
-            seed: 5,
-        },
-    )
-    .unwrap();
+    let noisy = noisy(&clean, 0.2, NoiseMode::Normal, 5);
     assert!(noisy.faces.len() > 4 * tvdenoise::operators::SUM_CHUNK);
     let on = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
