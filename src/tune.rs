@@ -71,6 +71,12 @@ pub struct TuneResult {
     pub default: Sample,
     /// Every sample evaluated, in order.
     pub samples: Vec<Sample>,
+    /// The ALM stop every sample ran with (the base options'): weights recomputed for this
+    /// many iterations ([`crate::filter::FilterParams::reweight_iterations`]) and the ε stop
+    /// read from this many on ([`crate::filter::FilterParams::min_iterations`]). An oracle is
+    /// the oracle of one stop: the best α and r of another stop lie elsewhere.
+    pub reweight_iterations: usize,
+    pub min_iterations: usize,
 }
 
 /// Evaluates one (α, r) pair.
@@ -248,5 +254,7 @@ pub fn tune(
         best,
         default,
         samples,
+        reweight_iterations: base.reweight_iterations,
+        min_iterations: base.min_iterations,
     })
 }

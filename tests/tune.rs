@@ -104,3 +104,30 @@ fn the_oracle_of_a_shape_of_planes_runs_the_restarted_pipeline() {
     }
     assert!(res.best.msae_deg <= res.default.msae_deg);
 }
+
+#[test]
+fn the_oracle_runs_the_stop_it_is_given() {
+    // Held to iteration 20 with the weights fixed after 20 (`tune --min-iters 20
+    // --reweight-iters 20`), the default differs from the ε stop's on this input; the
+    // oracle's default sample is that stop's run, and the result says which stop it was.
+    let (clean, noisy) = noisy_cube(8, 0.3, 5);
+    let held = DenoiseOptions {
+        min_iterations: 20,
+        reweight_iterations: 20,
+        ..Default::default()
+    };
+    let msae = |opts: &DenoiseOptions| {
+        let out = tvdenoise::denoise(&noisy, opts).unwrap();
+        tvdenoise::metrics::compare(&out, &clean).unwrap().msae_deg
+    };
+    let (at_eps, at_held) = (msae(&DenoiseOptions::default()), msae(&held));
+    assert!((at_eps - at_held).abs() > 1e-6, "{at_eps} {at_held}");
+    let res = tune(&noisy, &clean, &held, TuneMetric::Msae, 1, &mut |_| {}).unwrap();
+    assert_eq!((res.min_iterations, res.reweight_iterations), (20, 20));
+    assert!(
+        (res.default.msae_deg - at_held).abs() < 1e-9,
+        "{} {at_held}",
+        res.default.msae_deg
+    );
+    assert!(res.best.msae_deg <= at_held);
+}

@@ -18,6 +18,13 @@ pub struct Args {
     /// Vertex-update iterations of each run.
     #[arg(long = "vertex-iters", default_value_t = 35)]
     pub vertex_iters: usize,
+    /// ALM iterations that recompute the weights w_e (as `denoise --reweight-iters`): the
+    /// oracle of another stop than the default's.
+    #[arg(long = "reweight-iters", default_value_t = tvdenoise::filter::REWEIGHT_ITERATIONS)]
+    pub reweight_iters: usize,
+    /// ALM iterations run before the ε stop is read (as `denoise --min-iters`).
+    #[arg(long = "min-iters", default_value_t = tvdenoise::filter::MIN_ITERATIONS)]
+    pub min_iters: usize,
     /// Half-width of the coarse grid in factors of 2 (3: 1/8 to 8 times the default α and
     /// r; 1: a local search, 1/2 to 2, for large meshes).
     #[arg(long, default_value_t = tvdenoise::tune::COARSE_RADIUS)]
@@ -32,6 +39,8 @@ pub fn run(args: Args) -> Result<()> {
     let clean = read_mesh(&args.clean)?;
     let base = tvdenoise::DenoiseOptions {
         vertex_iterations: args.vertex_iters,
+        reweight_iterations: args.reweight_iters,
+        min_iterations: args.min_iters,
         ..Default::default()
     };
     let quiet = args.json;
@@ -46,6 +55,15 @@ pub fn run(args: Args) -> Result<()> {
         return Ok(());
     }
     println!("{}", args.noisy.display());
+    if res.min_iterations != tvdenoise::filter::MIN_ITERATIONS
+        || res.reweight_iterations != tvdenoise::filter::REWEIGHT_ITERATIONS
+    {
+        println!(
+            "stop: weights recomputed for {} iterations, the eps stop read from iteration {}",
+            res.reweight_iterations,
+            res.min_iterations.max(1)
+        );
+    }
     println!(
         "default: alpha = {:.4}, r = {:.4}: MSAE {:.4} deg",
         res.default.alpha, res.default.r, res.default.msae_deg
