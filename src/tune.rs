@@ -71,11 +71,12 @@ pub struct TuneResult {
     pub default: Sample,
     /// Every sample evaluated, in order.
     pub samples: Vec<Sample>,
-    /// The ALM stop every sample ran with (the base options'): weights recomputed for this
-    /// many iterations ([`crate::filter::FilterParams::reweight_iterations`]) and the ε stop
-    /// read from this many on ([`crate::filter::FilterParams::min_iterations`]). An oracle is
-    /// the oracle of one stop: the best α and r of another stop lie elsewhere.
+    /// The ALM stop every sample ran with, from the base options: an oracle is the oracle of
+    /// one stop, and the best α and r of another lie elsewhere. The weights were recomputed
+    /// for this many iterations ([`crate::filter::FilterParams::reweight_iterations`]) …
     pub reweight_iterations: usize,
+    /// … and the ε stop read from this many on
+    /// ([`crate::filter::FilterParams::min_iterations`]).
     pub min_iterations: usize,
 }
 
