@@ -333,3 +333,68 @@ fn a_file_of_two_objects_is_denoised_part_by_part_and_says_so() {
         "{text}"
     );
 }
+
+#[test]
+fn generate_set_writes_a_data_folder_that_eval_scores_and_keeps_it() {
+    let dir = tmp("set");
+    let _ = std::fs::remove_dir_all(&dir);
+    let o = bin()
+        .args(["generate-set", "--n", "2", "--seed", "5", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let manifest = dir.join("noisy").join("manifest.json");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    let entries: Vec<tvdenoise::report::ManifestEntry> = serde_json::from_str(&text).unwrap();
+    // Every shape of `generate` under the eight noises, each file where the manifest says.
+    assert_eq!(entries.len() % 8, 0, "{}", entries.len());
+    assert!(entries.len() >= 8 * 11, "{}", entries.len());
+    for e in &entries {
+        assert!(
+            dir.join(&e.clean).is_file() && dir.join(&e.noisy).is_file(),
+            "{e:?}"
+        );
+        assert_eq!(e.seed, Some(5));
+    }
+    let cube: Vec<_> = entries.iter().filter(|e| e.mesh == "cube_2").collect();
+    assert_eq!(cube.len(), 8);
+    assert_eq!(cube.iter().filter(|e| e.mode == "impulsive").count(), 4);
+    // The noisy cube is the clean one moved, as `tvdenoise noise` makes it.
+    let clean = tvdenoise::mesh::io::read_mesh(&dir.join(&cube[0].clean)).unwrap();
+    let noisy = tvdenoise::mesh::io::read_mesh(&dir.join(&cube[0].noisy)).unwrap();
+    assert_eq!(clean.faces, noisy.faces);
+    assert!(
+        tvdenoise::metrics::compare(&noisy, &clean)
+            .unwrap()
+            .msae_deg
+            > 1.0
+    );
+    // Written again without --force: refused, the folder as it was.
+    let o = bin()
+        .args(["generate-set", "--n", "3", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("manifest.json"));
+    assert_eq!(std::fs::read_to_string(&manifest).unwrap(), text);
+    // `eval` reads it as it reads ../shared/data.
+    let report = tmp("set-eval");
+    let o = bin()
+        .args([
+            "eval",
+            "--only",
+            "cube_2_normal_s0.2",
+            "--no-images",
+            "--data",
+        ])
+        .arg(&dir)
+        .arg("--out")
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(report.join("report.md")).unwrap();
+    assert!(md.contains("cube_2_normal_s0.2"), "{md}");
+}

@@ -88,6 +88,58 @@ fn revolved(shape: Shape, n: usize) -> Option<tvdenoise::Mesh> {
     }
 }
 
+/// The mesh of `shape` at `n` (see [`Args::n`]) with the bumpy shapes' and the torus's
+/// parameters; an error names a parameter out of its domain.
+pub fn shape_mesh(
+    shape: Shape,
+    n: usize,
+    bump_height: f64,
+    bumps: f64,
+    tube: f64,
+) -> Result<tvdenoise::Mesh> {
+    Ok(match shape {
+        Shape::CadPart => generate::cad_part(n),
+        Shape::Cube => generate::cube(n),
+        Shape::Block => generate::block(n),
+        Shape::Sphere => generate::sphere(n),
+        Shape::BumpySphere | Shape::Scan => {
+            let height_ok = bump_height.is_finite() && bump_height.abs() < 0.5;
+            let bumps_ok = bumps.is_finite() && bumps > 0.0;
+            if !height_ok || !bumps_ok {
+                return Err(tvdenoise::Error::param(
+                    "bump-height/bumps",
+                    format!(
+                        "need |height| < 0.5 and a positive frequency, got {} and {}",
+                        bump_height, bumps
+                    ),
+                ));
+            }
+            if matches!(shape, Shape::Scan) {
+                generate::scan(n, bump_height, bumps)
+            } else {
+                generate::bumpy_sphere(n, bump_height, bumps)
+            }
+        }
+        Shape::Torus => {
+            if !(tube.is_finite() && tube > 0.0 && tube < 1.0) {
+                return Err(tvdenoise::Error::param(
+                    "tube",
+                    format!("must be in (0, 1) (the torus's radius is 1), got {}", tube),
+                ));
+            }
+            generate::torus((5 * n).div_ceil(2), n, tube)
+        }
+        Shape::Cylinder => generate::cylinder(
+            n.max(6),
+            ((n as f64 / std::f64::consts::PI).round() as usize).max(1),
+            1.0,
+            2.0,
+        ),
+        Shape::Cone | Shape::Lens | Shape::Bullet | Shape::Shaft => revolved(shape, n.max(2))
+            .ok_or_else(|| tvdenoise::Error::param("shape", "not a surface of revolution"))?,
+    })
+}
+
 pub fn run(args: Args) -> Result<()> {
     check_output(None, &args.output, args.force)?;
     let n = match (args.shape, args.faces) {
@@ -109,50 +161,7 @@ pub fn run(args: Args) -> Result<()> {
         (_, Some(f)) => ((f as f64 / 12.0).sqrt().round() as usize).max(1),
         (_, None) => args.n,
     };
-    let mesh = match args.shape {
-        Shape::CadPart => generate::cad_part(n),
-        Shape::Cube => generate::cube(n),
-        Shape::Block => generate::block(n),
-        Shape::Sphere => generate::sphere(n),
-        Shape::BumpySphere | Shape::Scan => {
-            let height_ok = args.bump_height.is_finite() && args.bump_height.abs() < 0.5;
-            let bumps_ok = args.bumps.is_finite() && args.bumps > 0.0;
-            if !height_ok || !bumps_ok {
-                return Err(tvdenoise::Error::param(
-                    "bump-height/bumps",
-                    format!(
-                        "need |height| < 0.5 and a positive frequency, got {} and {}",
-                        args.bump_height, args.bumps
-                    ),
-                ));
-            }
-            if matches!(args.shape, Shape::Scan) {
-                generate::scan(n, args.bump_height, args.bumps)
-            } else {
-                generate::bumpy_sphere(n, args.bump_height, args.bumps)
-            }
-        }
-        Shape::Torus => {
-            if !(args.tube.is_finite() && args.tube > 0.0 && args.tube < 1.0) {
-                return Err(tvdenoise::Error::param(
-                    "tube",
-                    format!(
-                        "must be in (0, 1) (the torus's radius is 1), got {}",
-                        args.tube
-                    ),
-                ));
-            }
-            generate::torus((5 * n).div_ceil(2), n, args.tube)
-        }
-        Shape::Cylinder => generate::cylinder(
-            n.max(6),
-            ((n as f64 / std::f64::consts::PI).round() as usize).max(1),
-            1.0,
-            2.0,
-        ),
-        Shape::Cone | Shape::Lens | Shape::Bullet | Shape::Shaft => revolved(args.shape, n.max(2))
-            .ok_or_else(|| tvdenoise::Error::param("shape", "not a surface of revolution"))?,
-    };
+    let mesh = shape_mesh(args.shape, n, args.bump_height, args.bumps, args.tube)?;
     if !(args.jitter.is_finite() && (0.0..=1.0).contains(&args.jitter)) {
         return Err(tvdenoise::Error::param(
             "jitter",

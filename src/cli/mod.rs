@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 pub mod denoise;
 pub mod eval;
 pub mod generate;
+pub mod generate_set;
 pub mod jitter;
 pub mod metrics;
 pub mod noise;
@@ -30,6 +31,9 @@ enum Command {
     Denoise(denoise::Args),
     /// Write one of the project's generated test shapes.
     Generate(generate::Args),
+    /// Write a data folder of the generated shapes under every noise of the tables (clean/,
+    /// noisy/, noisy/manifest.json), for `eval --data`.
+    GenerateSet(generate_set::Args),
     /// Move a mesh's vertices along its surface: irregular triangles, same planes and creases.
     Jitter(jitter::Args),
     /// Add the synthetic Gaussian noise of the paper's Sec. 5 to a mesh.
@@ -58,6 +62,7 @@ pub fn main() -> i32 {
     let result: tvdenoise::Result<()> = match cli.command {
         Command::Denoise(a) => denoise::run(a),
         Command::Generate(a) => generate::run(a),
+        Command::GenerateSet(a) => generate_set::run(a),
         Command::Noise(a) => noise::run(a),
         Command::Jitter(a) => jitter::run(a),
         Command::Metrics(a) => metrics::run(a),
