@@ -40,6 +40,11 @@ pub enum Shape {
     Shaft,
 }
 
+/// The defaults of `--bump-height`, `--bumps` and `--tube` (also `generate-set`'s shapes).
+pub const BUMP_HEIGHT: f64 = 0.03;
+pub const BUMPS: f64 = 12.0;
+pub const TUBE: f64 = 0.4;
+
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Which shape.
@@ -56,13 +61,13 @@ pub struct Args {
     #[arg(long)]
     pub faces: Option<usize>,
     /// bumpy-sphere, scan: height of the bumps (radius 1).
-    #[arg(long, default_value_t = 0.03)]
+    #[arg(long, default_value_t = BUMP_HEIGHT)]
     pub bump_height: f64,
     /// bumpy-sphere, scan: their frequency f (bumps about π / f wide).
-    #[arg(long, default_value_t = 12.0)]
+    #[arg(long, default_value_t = BUMPS)]
     pub bumps: f64,
     /// torus: radius of the tube (the torus's own radius is 1).
-    #[arg(long, default_value_t = 0.4)]
+    #[arg(long, default_value_t = TUBE)]
     pub tube: f64,
     /// Move the vertices along the surface by this many mean edge lengths (Gaussian; planes
     /// stay planes, creases stay): irregular triangles instead of the lattice's. 0: off.

@@ -9,7 +9,7 @@ use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
 use tvdenoise::report::{manifest_path, ManifestEntry};
 use tvdenoise::{Error, Result};
 
-use super::generate::{shape_mesh, Shape};
+use super::generate::{shape_mesh, Shape, BUMPS, BUMP_HEIGHT, TUBE};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -89,8 +89,7 @@ pub fn run(args: Args) -> Result<()> {
             .to_possible_value()
             .map_or_else(|| format!("{shape:?}"), |v| v.get_name().to_string());
         for &n in &args.n {
-            // The defaults of `generate`: bumps 0.03 high at frequency 12, a tube of 0.4.
-            let clean = shape_mesh(shape, n, 0.03, 12.0, 0.4)?;
+            let clean = shape_mesh(shape, n, BUMP_HEIGHT, BUMPS, TUBE)?;
             let mesh = format!("{name}_{n}");
             let clean_rel = format!("clean/{mesh}.obj");
             write_mesh(&args.out.join(&clean_rel), &clean, &write)?;
