@@ -89,6 +89,12 @@ fn eval_writes_reports_and_improves_on_the_noise() {
         // Not in the notes' table: no peer, no ratio.
         assert!(e["peer"].is_null() && e["ratio_to_peer"].is_null());
     }
+    // Without peers the summary says so rather than "beats the peer on 0/2".
+    assert!(
+        md.contains("better than the noisy input on 2/2; no input has a tuned peer."),
+        "{md}"
+    );
+    assert_eq!(json["summary"]["with_peer"], 0);
     // The temporary outputs are gone: nothing but the report is left beside the data.
     assert!(!report.join("img").exists());
     let _ = std::fs::remove_dir_all(&dir);

@@ -121,6 +121,8 @@ struct Summary {
     inputs: usize,
     failed: usize,
     better_than_noisy: usize,
+    /// Inputs that have a tuned peer in `NOTES.md` (none in a generated folder).
+    with_peer: usize,
     beats_peer: usize,
     /// Geometric mean of ours/peer over the inputs that have both.
     geomean_ratio_to_peer: Option<f64>,
@@ -423,14 +425,20 @@ fn markdown(rep: &EvalReport, bench_svg: Option<&str>, bench: Option<&ScalingRep
         "- Best tuned peer: from {}. Ratio = our MSAE / peer MSAE (below 1 beats the peer).",
         rep.peer_source
     );
+    let peers = if rep.summary.with_peer == 0 {
+        "no input has a tuned peer".to_string()
+    } else {
+        format!(
+            "beats the best tuned peer on {}/{}; geometric mean of ours/peer {}",
+            rep.summary.beats_peer,
+            rep.summary.with_peer,
+            fmt_opt(rep.summary.geomean_ratio_to_peer, |v| format!("{v:.3}"))
+        )
+    };
     let _ = writeln!(
         s,
-        "\n**Summary**: better than the noisy input on {}/{}; beats the best tuned peer on {}/{}; geometric mean of ours/peer {}.\n",
-        rep.summary.better_than_noisy,
-        rep.summary.inputs,
-        rep.summary.beats_peer,
-        rep.summary.inputs,
-        fmt_opt(rep.summary.geomean_ratio_to_peer, |v| format!("{v:.3}"))
+        "\n**Summary**: better than the noisy input on {}/{}; {peers}.\n",
+        rep.summary.better_than_noisy, rep.summary.inputs,
     );
 
     let _ = writeln!(s, "## Results\n");
@@ -793,6 +801,7 @@ pub fn run(args: Args) -> Result<()> {
             .iter()
             .filter(|r| matches!((r.metrics, r.noisy_metrics), (Some(m), Some(n)) if m.msae_deg < n.msae_deg))
             .count(),
+        with_peer: ratios.len(),
         beats_peer: ratios.iter().filter(|&&q| q < 1.0).count(),
         geomean_ratio_to_peer: (!ratios.is_empty())
             .then(|| (ratios.iter().map(|q| q.ln()).sum::<f64>() / ratios.len() as f64).exp()),
