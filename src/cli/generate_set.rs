@@ -4,7 +4,7 @@
 
 use clap::ValueEnum;
 use std::path::PathBuf;
-use tvdenoise::mesh::io::{write_mesh, WriteOptions};
+use tvdenoise::mesh::io::{write_mesh, write_text, WriteOptions};
 use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
 use tvdenoise::report::{manifest_path, ManifestEntry};
 use tvdenoise::{Error, Result};
@@ -119,10 +119,8 @@ pub fn run(args: Args) -> Result<()> {
     }
     let json = serde_json::to_string_pretty(&entries)
         .map_err(|e| Error::io(&manifest, std::io::Error::other(e)))?;
-    // The manifest last, through a temporary file: a folder without one was not finished.
-    let tmp = manifest.with_extension("json.tmp");
-    std::fs::write(&tmp, json).map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, &manifest).map_err(|e| Error::io(&manifest, e))?;
+    // The manifest last, atomically: a folder without one was not finished.
+    write_text(&manifest, &json, args.force)?;
     println!(
         "{}: {} noisy inputs of {} shapes at --n {:?} (seed {}); score them with `tvdenoise eval --data {} --no-images`",
         args.out.display(),

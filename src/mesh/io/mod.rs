@@ -216,6 +216,12 @@ pub fn write_mesh(path: &Path, mesh: &Mesh, opts: &WriteOptions) -> Result<()> {
     })
 }
 
+/// Writes `text` to `path` atomically, as [`write_mesh`] writes a mesh (a temporary file
+/// renamed into place; without `force` an existing `path` is refused and left untouched).
+pub fn write_text(path: &Path, text: &str, force: bool) -> Result<()> {
+    atomic::write_atomically(path, force, |w| w.write_all(text.as_bytes()))
+}
+
 /// Writes `mesh` in `format` to `writer` (standard output, a buffer), not atomically; the
 /// same content [`write_mesh`] puts in a file. `ply_ascii` selects ASCII PLY.
 /// Errors name the stream as `<stream>`.
