@@ -44,6 +44,7 @@ pub mod render;
 pub mod report;
 pub mod resources;
 pub mod solver;
+pub mod stability;
 pub mod testdata;
 pub mod topology;
 pub mod tune;

@@ -398,3 +398,74 @@ fn generate_set_writes_a_data_folder_that_eval_scores_and_keeps_it() {
     let md = std::fs::read_to_string(report.join("report.md")).unwrap();
     assert!(md.contains("cube_2_normal_s0.2"), "{md}");
 }
+
+#[test]
+fn stability_reports_the_runs_at_alpha_and_r_plus_minus_five_percent() {
+    let clean = tmp("stab_clean.obj");
+    let noisy = tmp("stab_noisy.obj");
+    let ok = bin()
+        .args(["generate", "cube", "--n", "8", "-o"])
+        .arg(&clean)
+        .arg("--force")
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    let ok = bin()
+        .arg("noise")
+        .arg(&clean)
+        .arg("-o")
+        .arg(&noisy)
+        .args(["--sigma", "0.2", "--seed", "4", "--force"])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    let o = bin()
+        .arg("stability")
+        .arg(&noisy)
+        .arg("--clean")
+        .arg(&clean)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for l in [
+        "input:",
+        "default:",
+        "base:",
+        "alpha -5%:",
+        "alpha +5%:",
+        "r -5%:",
+        "r +5%:",
+    ] {
+        assert!(text.contains(l), "no '{l}' line: {text}");
+    }
+    assert!(
+        text.contains("stable: every MSAE within 5%") || text.contains("not stable: "),
+        "{text}"
+    );
+    assert!(text.contains("better than its input"), "{text}");
+    let o = bin()
+        .arg("stability")
+        .arg(&noisy)
+        .args(["--json", "--step", "0.1"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["step"], 0.1);
+    assert_eq!(v["perturbed"].as_array().unwrap().len(), 4);
+    assert!(v["input_msae_deg"].is_null());
+    // A missing input and a bad step: one line naming the problem, exit 1.
+    let missing = tmp("stab_missing.obj");
+    let o = bin().arg("stability").arg(&missing).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("stab_missing.obj"));
+    let o = bin()
+        .arg("stability")
+        .arg(&noisy)
+        .args(["--step", "0.7"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("step"));
+}

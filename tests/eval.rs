@@ -95,8 +95,60 @@ fn eval_writes_reports_and_improves_on_the_noise() {
         "{md}"
     );
     assert_eq!(json["summary"]["with_peer"], 0);
+    // Without --stability the report has no such figures.
+    assert!(json["summary"]["stability_checked"].is_null());
+    assert!(!md.contains("α, r ± 5%"));
     // The temporary outputs are gone: nothing but the report is left beside the data.
     assert!(!report.join("img").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn eval_with_stability_gives_each_input_its_largest_change() {
+    let dir = temp_dir("stability");
+    make_data(&dir);
+    let report = dir.join("report");
+    let out = Command::new(env!("CARGO_BIN_EXE_tvdenoise"))
+        .args([
+            "eval",
+            "--no-images",
+            "--stability",
+            "--only",
+            "normal",
+            "--data",
+        ])
+        .arg(&dir)
+        .arg("--out")
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report.join("report.json")).unwrap())
+            .unwrap();
+    let e = &json["entries"][0];
+    let st = &e["stability"]["Ok"];
+    assert!(st.is_object(), "{e}");
+    let change = st["worst_msae_change"].as_f64().unwrap();
+    assert!(change.is_finite());
+    assert!(["alpha", "r"].contains(&st["worst_parameter"].as_str().unwrap()));
+    assert_eq!(st["stable"].as_bool().unwrap(), change.abs() < 0.05);
+    // The base is the default's α and r given again: the same output, the same MSAE.
+    let base = st["base_msae_deg"].as_f64().unwrap();
+    let ours = e["metrics"]["msae_deg"].as_f64().unwrap();
+    assert!((base - ours).abs() < 1e-4 * ours, "{base} vs {ours}");
+    assert_eq!(json["summary"]["stability_checked"], 1);
+    let stable = json["summary"]["stable"].as_u64().unwrap();
+    assert_eq!(stable == 1, change.abs() < 0.05);
+    let md = std::fs::read_to_string(report.join("report.md")).unwrap();
+    assert!(
+        md.contains(&format!("the MSAE moved by under 5% on {stable}/1")),
+        "{md}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

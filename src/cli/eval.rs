@@ -47,6 +47,11 @@ pub struct Args {
     /// scaling.json when it exists.
     #[arg(long)]
     pub bench: Option<PathBuf>,
+    /// Also run `stability` on every input (α and r each 5% lower and higher, against the
+    /// run at the default's α, r, ε and passes): the report gives each input's largest
+    /// change of the MSAE and counts the inputs within 5% (five more runs each).
+    #[arg(long)]
+    pub stability: bool,
 }
 
 /// What a `denoise --json` child printed (the fields the report uses).
@@ -73,6 +78,35 @@ struct RunSummary {
     peak_memory_bytes: Option<u64>,
     /// Wall time of the child process as seen from here (start-up included).
     process_seconds: f64,
+}
+
+/// What a `stability --json` child printed (the fields the report uses).
+#[derive(Debug, Clone, Deserialize)]
+struct StabilityChild {
+    base: StabilityChildRun,
+    perturbed: Vec<StabilityChildRun>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+struct StabilityChildRun {
+    parameter: String,
+    factor: f64,
+    msae_deg: Option<f64>,
+    msae_change: Option<f64>,
+}
+
+/// One input's α, r ± 5% check ([`tvdenoise::stability`]).
+#[derive(Debug, Clone, Serialize)]
+struct StabilityResult {
+    /// MSAE of the run at the default's α, r, ε and passes given explicitly.
+    base_msae_deg: f64,
+    /// The perturbed run that moved the MSAE most: which parameter, its factor, and
+    /// `msae / base − 1`.
+    worst_parameter: String,
+    worst_factor: f64,
+    worst_msae_change: f64,
+    /// Whether every perturbed run moved the MSAE by under 5%.
+    stable: bool,
 }
 
 /// Our figures next to the paper's, for the two inputs the paper also has.
@@ -103,6 +137,8 @@ struct EntryResult {
     /// Our MSAE (mean angle, °) over the best tuned peer's: below 1 beats the peer.
     ratio_to_peer: Option<f64>,
     paper: Option<PaperComparison>,
+    /// With `--stability`: the α, r ± 5% check, or why it failed.
+    stability: Option<std::result::Result<StabilityResult, String>>,
     error: Option<String>,
 }
 
@@ -126,6 +162,10 @@ struct Summary {
     beats_peer: usize,
     /// Geometric mean of ours/peer over the inputs that have both.
     geomean_ratio_to_peer: Option<f64>,
+    /// With `--stability`: inputs checked, and those whose MSAE moved by under 5% at every
+    /// perturbed α and r.
+    stability_checked: Option<usize>,
+    stable: Option<usize>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -237,6 +277,52 @@ fn denoise_child(
     Ok(s)
 }
 
+/// Runs `exe stability IN --clean CLEAN --json --backend B` and reads its largest change.
+fn stability_child(
+    exe: &Path,
+    input: &Path,
+    clean: &Path,
+    backend: Backend,
+) -> std::result::Result<StabilityResult, String> {
+    let out = Command::new(exe)
+        .arg("stability")
+        .arg(input)
+        .arg("--clean")
+        .arg(clean)
+        .args(["--json", "--backend", backend_name(backend)])
+        .stdin(Stdio::null())
+        .output()
+        .map_err(|e| format!("could not start {}: {e}", exe.display()))?;
+    if !out.status.success() {
+        return Err(child_failure("stability", out.status, &out.stderr));
+    }
+    let s: StabilityChild = serde_json::from_slice(&out.stdout)
+        .map_err(|e| format!("stability printed no readable JSON: {e}"))?;
+    let base_msae_deg = s
+        .base
+        .msae_deg
+        .ok_or("stability printed no MSAE of its base run")?;
+    let changes: Vec<(&StabilityChildRun, f64)> = s
+        .perturbed
+        .iter()
+        .map(|p| (p, p.msae_change.unwrap_or(f64::NAN)))
+        .collect();
+    let (worst, change) = changes
+        .iter()
+        .copied()
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        .ok_or("stability printed no perturbed run")?;
+    Ok(StabilityResult {
+        base_msae_deg,
+        worst_parameter: worst.parameter.clone(),
+        worst_factor: worst.factor,
+        worst_msae_change: change,
+        stable: changes
+            .iter()
+            .all(|(_, c)| c.abs() < tvdenoise::stability::STABLE_MSAE_CHANGE),
+    })
+}
+
 /// Denoises one input in a child and scores the output and the noisy input.
 fn evaluate(
     exe: &Path,
@@ -255,6 +341,7 @@ fn evaluate(
         peer,
         ratio_to_peer: None,
         paper: None,
+        stability: None,
         error: None,
     };
     let noisy_path = data.join(&entry.noisy);
@@ -440,9 +527,39 @@ fn markdown(rep: &EvalReport, bench_svg: Option<&str>, bench: Option<&ScalingRep
         "\n**Summary**: better than the noisy input on {}/{}; {peers}.\n",
         rep.summary.better_than_noisy, rep.summary.inputs,
     );
+    if let (Some(checked), Some(stable)) = (rep.summary.stability_checked, rep.summary.stable) {
+        let worst = rep
+            .entries
+            .iter()
+            .filter_map(|e| match &e.stability {
+                Some(Ok(st)) => Some((e, st)),
+                _ => None,
+            })
+            .max_by(|a, b| {
+                a.1.worst_msae_change
+                    .abs()
+                    .total_cmp(&b.1.worst_msae_change.abs())
+            });
+        let _ = write!(
+            s,
+            "**α, r ± 5%** (against the run at the default's α, r, ε and passes): the MSAE moved by under 5% on {stable}/{checked}"
+        );
+        if let Some((e, st)) = worst {
+            let _ = write!(
+                s,
+                "; the largest move {:+.1}%, {} with {} × {:.2}",
+                100.0 * st.worst_msae_change,
+                e.input.id,
+                st.worst_parameter,
+                st.worst_factor
+            );
+        }
+        let _ = writeln!(s, ".\n");
+    }
 
     let _ = writeln!(s, "## Results\n");
-    let header = [
+    let with_stability = rep.summary.stability_checked.is_some();
+    let mut header = vec![
         "id",
         "noise",
         "x",
@@ -466,7 +583,7 @@ fn markdown(rep: &EvalReport, bench_svg: Option<&str>, bench: Option<&ScalingRep
         .map(|e| {
             let d = e.denoise.as_ref();
             let m = e.metrics.as_ref();
-            vec![
+            let mut row = vec![
                 e.input.id.clone(),
                 noise_label(&e.input),
                 fmt_opt(d.map(|d| d.x), |v| format!("{v:.0}")),
@@ -492,9 +609,25 @@ fn markdown(rep: &EvalReport, bench_svg: Option<&str>, bench: Option<&ScalingRep
                 fmt_opt(m.map(|m| m.evinf), |v| format!("{v:.2e}")),
                 fmt_opt(d.map(|d| d.total_seconds), |v| format!("{v:.2}")),
                 mib(d.and_then(|d| d.peak_memory_bytes)),
-            ]
+            ];
+            if with_stability {
+                row.push(match &e.stability {
+                    Some(Ok(st)) => format!(
+                        "{:+.1}% ({} × {:.2})",
+                        100.0 * st.worst_msae_change,
+                        st.worst_parameter,
+                        st.worst_factor
+                    ),
+                    Some(Err(_)) => "failed".into(),
+                    None => "–".into(),
+                });
+            }
+            row
         })
         .collect();
+    if with_stability {
+        header.push("α, r ± 5%: largest MSAE change");
+    }
     s.push_str(&markdown_table(&header, &rows));
 
     let _ = writeln!(
@@ -716,7 +849,7 @@ pub fn run(args: Args) -> Result<()> {
             entry.id,
             noise_label(entry)
         );
-        let r = evaluate(
+        let mut r = evaluate(
             &exe,
             &args.data,
             &tmp.0,
@@ -724,6 +857,24 @@ pub fn run(args: Args) -> Result<()> {
             entry,
             &mut clean_cache,
         );
+        if args.stability && r.error.is_none() {
+            let st = stability_child(
+                &exe,
+                &args.data.join(&entry.noisy),
+                &args.data.join(&entry.clean),
+                args.backend,
+            );
+            match &st {
+                Ok(st) => eprintln!(
+                    "eval:   alpha, r +-5%: largest MSAE change {:+.1}% ({} x {:.2})",
+                    100.0 * st.worst_msae_change,
+                    st.worst_parameter,
+                    st.worst_factor
+                ),
+                Err(e) => eprintln!("eval:   stability FAILED: {e}"),
+            }
+            r.stability = Some(st);
+        }
         match (&r.metrics, &r.denoise, &r.error) {
             (Some(m), Some(d), _) => eprintln!(
                 "eval:   MSAE {:.3}° (noisy {:.2}°, peer {}), E_v2 {:.2e}, {} its, total {:.2} s, peak {} MiB",
@@ -805,7 +956,23 @@ pub fn run(args: Args) -> Result<()> {
         beats_peer: ratios.iter().filter(|&&q| q < 1.0).count(),
         geomean_ratio_to_peer: (!ratios.is_empty())
             .then(|| (ratios.iter().map(|q| q.ln()).sum::<f64>() / ratios.len() as f64).exp()),
+        stability_checked: args
+            .stability
+            .then(|| ok.iter().filter(|r| matches!(r.stability, Some(Ok(_)))).count()),
+        stable: args.stability.then(|| {
+            ok.iter()
+                .filter(|r| matches!(&r.stability, Some(Ok(s)) if s.stable))
+                .count()
+        }),
     };
+    if let Some(e) = ok.iter().find_map(|r| match &r.stability {
+        Some(Err(e)) => Some(format!("{}: {e}", r.input.id)),
+        _ => None,
+    }) {
+        notes.push(format!(
+            "The stability check failed on some inputs, first {e}."
+        ));
+    }
     let report = EvalReport {
         tool: format!("tvdenoise {}", env!("CARGO_PKG_VERSION")),
         data_dir: args.data.display().to_string(),

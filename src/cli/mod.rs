@@ -12,6 +12,7 @@ pub mod metrics;
 pub mod noise;
 pub mod parity;
 pub mod render;
+pub mod stability;
 pub mod tune;
 
 #[derive(Parser)]
@@ -46,6 +47,9 @@ enum Command {
     Parity(parity::Args),
     /// Search the best alpha and r for one input against its ground truth (the oracle).
     Tune(tune::Args),
+    /// Run the default again with alpha and r each 5% lower and higher, and say how far the
+    /// output moves (with --clean: its MSAE).
+    Stability(stability::Args),
     /// Denoise every input of a data folder (clean/, noisy/manifest.json) and write a report.
     Eval(eval::Args),
 }
@@ -69,6 +73,7 @@ pub fn main() -> i32 {
         Command::Parity(a) => parity::run(a),
         Command::Render(a) => render::run(a),
         Command::Tune(a) => tune::run(a),
+        Command::Stability(a) => stability::run(a),
         Command::Eval(a) => eval::run(a),
     };
     match result {
