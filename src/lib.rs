@@ -26,6 +26,10 @@
 //! how well each predicts vertices held out of the input, and a clearly better one is taken
 //! ([`holdout`]; not in the paper, `holdout: false` turns it off).
 //!
+//! How far the output moves when α or r moves by a small step (the robustness of the paper's
+//! Theorem 1) is measured by [`stability`]: the default's run again at its own parameters and
+//! at α, r × (1 ± step).
+//!
 //! The CPU path (f64) is the reference; [`gpu`] runs the same iteration in WGSL compute
 //! shaders through `wgpu`.
 pub mod denoise;
