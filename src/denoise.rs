@@ -76,6 +76,8 @@ pub struct DenoiseOptions {
     pub reweight_iterations: usize,
     /// See [`FilterParams::min_iterations`].
     pub min_iterations: usize,
+    /// See [`FilterParams::stop_ramp`].
+    pub stop_ramp: f64,
     pub vertex_iterations: usize,
     pub solver: SolverKind,
     pub backend: Backend,
@@ -119,6 +121,7 @@ impl Default for DenoiseOptions {
             eps: f.eps,
             reweight_iterations: f.reweight_iterations,
             min_iterations: f.min_iterations,
+            stop_ramp: f.stop_ramp,
             vertex_iterations: 35,
             solver: f.solver,
             backend: Backend::Cpu,
@@ -164,6 +167,7 @@ impl DenoiseOptions {
             eps: self.eps,
             reweight_iterations: self.reweight_iterations,
             min_iterations: self.min_iterations,
+            stop_ramp: self.stop_ramp,
             solver: self.solver,
             cg_tolerance: self.cg_tolerance,
             cg_max_iterations: self.cg_max_iterations,
@@ -536,6 +540,8 @@ pub struct DenoiseReport {
     pub reweight_iterations: usize,
     /// ALM iterations run before the ε stop was read.
     pub min_iterations: usize,
+    /// How soft the ε stop was ([`FilterParams::stop_ramp`]; 1: the paper's hard stop).
+    pub stop_ramp: f64,
     pub vertex_iterations: usize,
     /// Seconds: preparing the mesh (topology, geometry, estimate).
     pub prepare_seconds: f64,
@@ -709,6 +715,7 @@ fn run_rule(
         r_estimated: opts.r.is_none(),
         reweight_iterations: opts.reweight_iterations,
         min_iterations: opts.min_iterations,
+        stop_ramp: opts.stop_ramp,
         vertex_iterations: opts.vertex_iterations,
         ..Default::default()
     };

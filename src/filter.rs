@@ -8,7 +8,8 @@
 //! 3. p-subproblem (eq. 15), edge by edge: shrinkage of `v_e = [N]_e − λ_e / r` by `w_e / r`
 //!    ([`shrink`]).
 //! 4. Multiplier: `λ ← λ + r (p − D N)` ([`update_multiplier`]).
-//! 5. Stop when `‖N^k − N^{k−1}‖²_V < ε` or after `K` iterations.
+//! 5. Stop when `‖N^k − N^{k−1}‖²_V < ε` or after `K` iterations (or, as an option, softly:
+//!    [`FilterParams::stop_ramp`], [`SoftStop`]; not in the paper).
 //!
 //! Initialisation: λ = 0, p = 0, N^{-1} = 0. Each step is a free function so that the GPU
 //! kernels can be checked against it one by one.
@@ -29,6 +30,14 @@ pub const REWEIGHT_ITERATIONS: usize = 40;
 /// (README "Parameters"): better on meshes outside `../shared/data`, worse on it and on
 /// generated shapes whose restarts and keeps are read on the first pass's output.
 pub const MIN_ITERATIONS: usize = 0;
+
+/// Default of [`FilterParams::stop_ramp`]: 1, the paper's hard stop. A soft stop over a factor
+/// 2 (or 1.5) either side of ε was measured as the default and left out (README "Parameters",
+/// "A soft ε stop"): it ends the largest jump with α and r (the airplane with 10% of its
+/// vertices moved: 1.17–1.26° over α 130–160, where the hard stop jumps between 1.29° and
+/// 2.28°), but with the rule fitted to the hard stop it cost the meshes outside
+/// `../shared/data` 0.9% (0.2% at 1.5), and more of them moved by over 5% under α, r ± 5%.
+pub const STOP_RAMP: f64 = 1.0;
 
 /// Parameters of Algorithm 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,6 +65,16 @@ pub struct FilterParams {
     /// and to 1.005·10⁻⁵ at α = 142, which ran on to 2.19°; with 20 here and the weights
     /// held after 20, α = 130–160 give 1.35–1.54°.
     pub min_iterations: usize,
+    /// How soft the ε stop is (not in the paper; 1, the default, is its hard stop). Each
+    /// iteration `k` from
+    /// [`FilterParams::min_iterations`] on stops the run with the weight
+    /// [`FilterParams::stop_weight`]: 0 for a change over `ε · stop_ramp`, 1 under
+    /// `ε / stop_ramp`, ½ at ε, smooth in the change's logarithm between; the output is the
+    /// normals where the run would stop, averaged over those weights ([`SoftStop`]). With the
+    /// hard stop a change that dips to 0.98 ε ends the run where 1.01 ε does not, and the
+    /// output jumps with α and r (the airplane above: 1.29° and 2.19°); with the weights the
+    /// output follows the change, and so α and r, continuously.
+    pub stop_ramp: f64,
     /// N-subproblem solver.
     pub solver: SolverKind,
     /// CG relative residual target per channel.
@@ -73,6 +92,7 @@ impl Default for FilterParams {
             eps: 1e-5,
             reweight_iterations: REWEIGHT_ITERATIONS,
             min_iterations: MIN_ITERATIONS,
+            stop_ramp: STOP_RAMP,
             solver: SolverKind::Auto,
             cg_tolerance: 1e-6,
             cg_max_iterations: 500,
@@ -81,10 +101,22 @@ impl Default for FilterParams {
 }
 
 impl FilterParams {
-    /// Whether the run stops after ALM iteration `k` (from 0) with `change`: under ε, from
-    /// iteration [`FilterParams::min_iterations`] on.
-    pub fn stops(&self, k: usize, change: f64) -> bool {
-        change < self.eps && k + 1 >= self.min_iterations
+    /// The weight with which the run stops after ALM iteration `k` (from 0) with `change`
+    /// ([`FilterParams::stop_ramp`]): 0 before iteration [`FilterParams::min_iterations`];
+    /// with a ramp of 1, 1 under ε and 0 otherwise (the paper's stop); else the smoothstep
+    /// of `u = (1 − log(change / ε) / log(ramp)) / 2` clamped to [0, 1].
+    pub fn stop_weight(&self, k: usize, change: f64) -> f64 {
+        if k + 1 < self.min_iterations {
+            return 0.0;
+        }
+        if self.stop_ramp <= 1.0 || self.eps <= 0.0 {
+            return if change < self.eps { 1.0 } else { 0.0 };
+        }
+        if change <= 0.0 {
+            return 1.0;
+        }
+        let u = (0.5 - 0.5 * (change / self.eps).ln() / self.stop_ramp.ln()).clamp(0.0, 1.0);
+        u * u * (3.0 - 2.0 * u)
     }
 
     /// Checks every value's domain before any work starts.
@@ -106,6 +138,12 @@ impl FilterParams {
         }
         if self.reweight_iterations == 0 {
             return Err(Error::param("reweight-iters", "must be at least 1"));
+        }
+        if !(self.stop_ramp.is_finite() && self.stop_ramp >= 1.0) {
+            return Err(Error::param(
+                "stop-ramp",
+                format!("must be a finite number >= 1, got {}", self.stop_ramp),
+            ));
         }
         if !(self.eps.is_finite() && self.eps >= 0.0) {
             return Err(Error::param(
@@ -145,6 +183,78 @@ pub struct FilterReport {
     pub setup_seconds: f64,
     /// Seconds spent in the ALM iterations.
     pub iterate_seconds: f64,
+    /// The share of the output from iterations before the last ([`SoftStop`]).
+    pub blended_share: f64,
+}
+
+/// The soft ε stop ([`FilterParams::stop_ramp`]): the output is the expected normals of a run
+/// that stops after each iteration with its [`FilterParams::stop_weight`] `t_k`, i.e.
+/// `Σ_k t_k Π_{j<k} (1 − t_j) N^k`, the mass left at the last iteration going to its normals,
+/// then normalised face by face. A weight of 1 ends the run; with weights of 0 and 1 only (a
+/// ramp of 1) the output is the normals where the run stopped, as the paper's. The CPU and the
+/// GPU filter share it.
+#[derive(Debug, Clone)]
+pub struct SoftStop {
+    sum: Option<Vec<V3>>,
+    remaining: f64,
+}
+
+impl Default for SoftStop {
+    fn default() -> Self {
+        SoftStop {
+            sum: None,
+            remaining: 1.0,
+        }
+    }
+}
+
+impl SoftStop {
+    /// Whether an iteration of stop weight `t` needs its normals passed to [`SoftStop::add`]
+    /// (0 < t < 1; a GPU run reads them back only then).
+    pub fn needs_normals(t: f64) -> bool {
+        t > 0.0 && t < 1.0
+    }
+
+    /// Takes iteration weight `t` and, where [`SoftStop::needs_normals`], its normals;
+    /// returns whether the run stops here (t ≥ 1: the mass left goes to these normals, which
+    /// are the last ones, passed to [`SoftStop::finish`]).
+    pub fn add(&mut self, t: f64, normals: Option<&[V3]>) -> bool {
+        if t >= 1.0 {
+            return true;
+        }
+        if let (true, Some(n)) = (Self::needs_normals(t), normals) {
+            let w = self.remaining * t;
+            let sum = self.sum.get_or_insert_with(|| vec![[0.0; 3]; n.len()]);
+            sum.par_iter_mut().zip(n).for_each(|(s, x)| {
+                for c in 0..3 {
+                    s[c] += w * x[c];
+                }
+            });
+            self.remaining -= w;
+        }
+        false
+    }
+
+    /// The share of the output from iterations before the last (0 for the paper's stop).
+    pub fn blended_share(&self) -> f64 {
+        1.0 - self.remaining
+    }
+
+    /// The output from the run's `last` normals (of the iteration it stopped at, or of the
+    /// cap K): `last` itself where no earlier iteration took any weight.
+    pub fn finish(self, last: Vec<V3>) -> Vec<V3> {
+        let Some(mut sum) = self.sum else {
+            return last;
+        };
+        let w = self.remaining;
+        sum.par_iter_mut().zip(&last).for_each(|(s, x)| {
+            for c in 0..3 {
+                s[c] += w * x[c];
+            }
+        });
+        normalize(&mut sum);
+        sum
+    }
 }
 
 /// The weight of eq. (9) for one jump: `w_e = exp(−‖[N]_e‖⁴)`.
@@ -425,6 +535,7 @@ impl<'a> NormalFilter<'a> {
             setup_seconds: self.setup_seconds,
             ..Default::default()
         };
+        let mut stop = SoftStop::default();
         for k in 0..self.params.max_iterations {
             let (change, stats) = self.step(n_in, &mut state, k)?;
             report.iterations = k + 1;
@@ -437,12 +548,14 @@ impl<'a> NormalFilter<'a> {
                     "the normal filter diverged (non-finite normals)",
                 ));
             }
-            if self.params.stops(k, change) {
+            if stop.add(self.params.stop_weight(k, change), Some(&state.normals)) {
                 report.converged = true;
                 break;
             }
         }
+        report.blended_share = stop.blended_share();
+        let normals = stop.finish(state.normals);
         report.iterate_seconds = t0.elapsed().as_secs_f64();
-        Ok((state.normals, report))
+        Ok((normals, report))
     }
 }

@@ -76,8 +76,10 @@ pub struct TuneResult {
     /// for this many iterations ([`crate::filter::FilterParams::reweight_iterations`]) …
     pub reweight_iterations: usize,
     /// … and the ε stop read from this many on
-    /// ([`crate::filter::FilterParams::min_iterations`]).
+    /// ([`crate::filter::FilterParams::min_iterations`]), soft over this factor
+    /// ([`crate::filter::FilterParams::stop_ramp`]; 1: the paper's hard stop).
     pub min_iterations: usize,
+    pub stop_ramp: f64,
 }
 
 /// Evaluates one (α, r) pair.
@@ -257,5 +259,6 @@ pub fn tune(
         samples,
         reweight_iterations: base.reweight_iterations,
         min_iterations: base.min_iterations,
+        stop_ramp: base.stop_ramp,
     })
 }

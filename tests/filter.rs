@@ -298,6 +298,14 @@ fn bad_parameters_are_refused_before_work() {
             passes: 0,
             ..Default::default()
         },
+        DenoiseOptions {
+            stop_ramp: 0.5,
+            ..Default::default()
+        },
+        DenoiseOptions {
+            stop_ramp: f64::NAN,
+            ..Default::default()
+        },
     ] {
         let e = run(&problem, &opts, None, &mut |_| {}).unwrap_err();
         assert!(
@@ -364,4 +372,130 @@ fn meshes_that_cannot_be_denoised_are_errors() {
     assert!(Problem::new(&nan, "nan.obj").is_err());
     let oob = Mesh::new(vec![[0.0; 3], [1.0, 0.0, 0.0]], vec![[0, 1, 2]]);
     assert!(Problem::new(&oob, "oob.obj").is_err());
+}
+
+#[test]
+fn the_soft_stop_weight_ramps_from_eps_times_the_ramp_down_to_eps_over_it() {
+    use tvdenoise::filter::FilterParams;
+    let p = FilterParams {
+        eps: 1e-5,
+        stop_ramp: 2.0,
+        ..FilterParams::default()
+    };
+    assert_eq!(p.stop_weight(10, 2e-5), 0.0);
+    assert_eq!(p.stop_weight(10, 3e-5), 0.0);
+    assert_eq!(p.stop_weight(10, 0.5e-5), 1.0);
+    assert_eq!(p.stop_weight(10, 0.0), 1.0);
+    assert!((p.stop_weight(10, 1e-5) - 0.5).abs() < 1e-12);
+    // Smooth and falling with the change between.
+    let mut last = 1.0;
+    for i in 0..=100 {
+        let change = 0.5e-5 * 4f64.powf(i as f64 / 100.0);
+        let t = p.stop_weight(10, change);
+        assert!(t <= last && (0.0..=1.0).contains(&t), "{change}: {t}");
+        assert!(last - t < 0.05, "a jump at {change}: {last} -> {t}");
+        last = t;
+    }
+    // Before the min iterations nothing stops; a ramp of 1 is the paper's hard stop.
+    let held = FilterParams {
+        min_iterations: 20,
+        ..p
+    };
+    assert_eq!(held.stop_weight(18, 0.0), 0.0);
+    assert_eq!(held.stop_weight(19, 0.0), 1.0);
+    let hard = FilterParams {
+        stop_ramp: 1.0,
+        ..p
+    };
+    assert_eq!(hard.stop_weight(3, 0.99e-5), 1.0);
+    assert_eq!(hard.stop_weight(3, 1.01e-5), 0.0);
+}
+
+/// Runs Algorithm 1 step by step and returns every iteration's change and normals, up to the
+/// first change under `until` (or the cap).
+fn iterates(
+    problem: &Problem,
+    params: tvdenoise::filter::FilterParams,
+    until: f64,
+) -> Vec<(f64, Vec<[f64; 3]>)> {
+    let mut f =
+        tvdenoise::filter::NormalFilter::new(&problem.topology, &problem.geometry, params).unwrap();
+    let mut state = f.initial_state(&problem.normals_in);
+    let mut out = Vec::new();
+    for k in 0..params.max_iterations {
+        let (change, _) = f.step(&problem.normals_in, &mut state, k).unwrap();
+        out.push((change, state.normals.clone()));
+        if change < until {
+            break;
+        }
+    }
+    out
+}
+
+#[test]
+fn the_soft_stop_gives_the_iterates_mean_over_their_stop_weights() {
+    use tvdenoise::filter::{normalize, FilterParams, NormalFilter};
+    let (_, noisy) = noisy_cube();
+    let problem = Problem::new(&noisy, "cube").unwrap();
+    let params = FilterParams {
+        alpha: problem.estimate.alpha,
+        r: problem.estimate.r,
+        stop_ramp: 2.0,
+        ..FilterParams::default()
+    };
+    let mut f = NormalFilter::new(&problem.topology, &problem.geometry, params).unwrap();
+    let (out, report) = f.run(&problem.normals_in, |_| {}).unwrap();
+    // The same by hand: Σ_k t_k Π_{j<k} (1 − t_j) N^k, the mass left on the last.
+    let its = iterates(&problem, params, params.eps / params.stop_ramp);
+    assert_eq!(its.len(), report.iterations);
+    assert!(report.converged);
+    let mut sum = vec![[0.0; 3]; out.len()];
+    let mut left = 1.0;
+    let mut blended = 0;
+    for (k, (change, n)) in its.iter().enumerate() {
+        let t = params.stop_weight(k, *change);
+        let w = if k + 1 == its.len() { left } else { left * t };
+        if w > 0.0 && k + 1 < its.len() {
+            blended += 1;
+        }
+        for (s, x) in sum.iter_mut().zip(n) {
+            for c in 0..3 {
+                s[c] += w * x[c];
+            }
+        }
+        left -= w;
+    }
+    normalize(&mut sum);
+    // The run passed through the ramp: earlier iterates are part of the output.
+    assert!(blended >= 1, "no iterate in the ramp");
+    assert!(report.blended_share > 0.0 && report.blended_share < 1.0);
+    let d = out
+        .iter()
+        .zip(&sum)
+        .flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs()))
+        .fold(0.0, f64::max);
+    assert!(d < 1e-12, "{d}");
+    // The last iterate alone differs: the blend is not a no-op.
+    assert!(mean_angle(&out, &its[its.len() - 1].1) > 0.0);
+}
+
+#[test]
+fn with_a_ramp_of_one_the_output_is_the_first_iterate_under_eps() {
+    use tvdenoise::filter::{FilterParams, NormalFilter};
+    let (_, noisy) = noisy_cube();
+    let problem = Problem::new(&noisy, "cube").unwrap();
+    let params = FilterParams {
+        alpha: problem.estimate.alpha,
+        r: problem.estimate.r,
+        stop_ramp: 1.0,
+        ..FilterParams::default()
+    };
+    let mut f = NormalFilter::new(&problem.topology, &problem.geometry, params).unwrap();
+    let (out, report) = f.run(&problem.normals_in, |_| {}).unwrap();
+    let its = iterates(&problem, params, params.eps);
+    assert_eq!(report.iterations, its.len());
+    assert_eq!(report.blended_share, 0.0);
+    assert!(its[its.len() - 1].0 < params.eps);
+    assert!(its[..its.len() - 1].iter().all(|(c, _)| *c >= params.eps));
+    assert_eq!(out, its[its.len() - 1].1);
 }

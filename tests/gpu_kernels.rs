@@ -542,6 +542,48 @@ fn the_gpu_stop_is_held_to_the_min_iterations_as_the_cpus() {
     assert_eq!(held.iterations, cpu_held.iterations);
 }
 
+/// The GPU's soft ε stop blends the same iterates as the CPU's: both runs take their
+/// earlier iterates into the output with about the same share, and end on the same normals;
+/// with a ramp of 1 neither blends.
+#[test]
+fn the_gpu_soft_stop_blends_the_iterates_as_the_cpus() {
+    let Some(ctx) = context_for_tests("the_gpu_soft_stop_blends_the_iterates_as_the_cpus") else {
+        return;
+    };
+    let problem = Problem::new(&synthetic_mesh(), "grid").unwrap();
+    for ramp in [1.0, 2.0] {
+        let params = FilterParams {
+            stop_ramp: ramp,
+            ..params_for(&problem)
+        };
+        let gpu = GpuFilter::new(&ctx, &problem, &params).unwrap();
+        let (gn, gr) = gpu.run(|_| {}).unwrap();
+        let mut cpu = NormalFilter::new(&problem.topology, &problem.geometry, params).unwrap();
+        let (cn, cr) = cpu.run(&problem.normals_in, |_| {}).unwrap();
+        let worst = gn
+            .iter()
+            .zip(&cn)
+            .map(|(a, b)| angle_deg(*a, *b))
+            .fold(0.0, f64::max);
+        eprintln!(
+            "stop ramp {ramp}: iterations GPU {} CPU {}, blended share GPU {:.4} CPU {:.4}, worst angle {worst:.2e} deg",
+            gr.iterations, cr.iterations, gr.blended_share, cr.blended_share
+        );
+        assert!(gr.converged && cr.converged);
+        assert_eq!(gr.iterations, cr.iterations);
+        if ramp == 1.0 {
+            assert_eq!((gr.blended_share, cr.blended_share), (0.0, 0.0));
+        } else {
+            assert!(cr.blended_share > 0.0, "{cr:?}");
+            assert!(
+                (gr.blended_share - cr.blended_share).abs() < 0.02,
+                "{gr:?} {cr:?}"
+            );
+        }
+        assert!(worst < 1e-2, "{worst} deg");
+    }
+}
+
 /// Forces a 10-workgroups-per-dimension limit so that every dispatch spills into a 2D grid
 /// (with idle workgroups at the end), and checks kernels and a whole run against the 1D one.
 #[test]

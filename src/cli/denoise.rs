@@ -39,6 +39,12 @@ pub struct MethodArgs {
     /// "Parameters").
     #[arg(long = "min-iters", default_value_t = tvdenoise::filter::MIN_ITERATIONS)]
     pub min_iters: usize,
+    /// How soft the ε stop is: each ALM iteration stops the run with a weight that goes from
+    /// 0 at a change of ε × F to 1 at ε / F, and the output is the normals averaged over those
+    /// weights, so that it follows α and r continuously. 1 (the default) is the paper's hard
+    /// stop; 2 was measured (README "Parameters", "A soft ε stop").
+    #[arg(long = "stop-ramp", default_value_t = tvdenoise::filter::STOP_RAMP)]
+    pub stop_ramp: f64,
     /// Sun et al. vertex-update iterations.
     #[arg(long = "vertex-iters", default_value_t = 35)]
     pub vertex_iters: usize,
@@ -91,6 +97,7 @@ impl MethodArgs {
             eps: self.eps,
             reweight_iterations: self.reweight_iters,
             min_iterations: self.min_iters,
+            stop_ramp: self.stop_ramp,
             vertex_iterations: self.vertex_iters,
             solver: self.solver,
             backend: self.backend,
@@ -464,10 +471,13 @@ fn print_summary(s: &Summary) {
         }
     }
     println!("backend: {}, solver: {}", r.backend, r.solver);
-    let held = match r.min_iterations {
+    let mut held = match r.min_iterations {
         0 => String::new(),
         m => format!(", no stop before iteration {m}"),
     };
+    if r.stop_ramp > 1.0 {
+        held += &format!(", the eps stop soft over a factor {}", r.stop_ramp);
+    }
     println!(
         "normal filter: {} pass{}, {} ALM iterations in all ({}; weights recomputed in the first {} of each pass{held}), final ||N^k - N^(k-1)||^2_V = {:.3e}, {} CG iterations (max relative residual {:.1e})",
         r.passes,

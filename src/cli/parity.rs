@@ -38,6 +38,9 @@ pub struct Args {
     /// Vertex-update iterations.
     #[arg(long, default_value_t = 35)]
     pub vertex_iters: usize,
+    /// How soft the ε stop is (as `denoise --stop-ramp`; 1: the paper's hard stop).
+    #[arg(long = "stop-ramp", default_value_t = tvdenoise::filter::STOP_RAMP)]
+    pub stop_ramp: f64,
 }
 
 /// Largest and mean of a list of non-negative differences.
@@ -83,6 +86,7 @@ pub fn run(args: Args) -> Result<()> {
         r: args.r,
         max_iterations: args.max_iters,
         vertex_iterations: args.vertex_iters,
+        stop_ramp: args.stop_ramp,
         solver: SolverKind::Cg,
         // The method's parity, not the parameter check's.
         holdout: false,

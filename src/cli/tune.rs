@@ -25,6 +25,9 @@ pub struct Args {
     /// ALM iterations run before the ε stop is read (as `denoise --min-iters`).
     #[arg(long = "min-iters", default_value_t = tvdenoise::filter::MIN_ITERATIONS)]
     pub min_iters: usize,
+    /// How soft the ε stop is (as `denoise --stop-ramp`; 1: the paper's hard stop).
+    #[arg(long = "stop-ramp", default_value_t = tvdenoise::filter::STOP_RAMP)]
+    pub stop_ramp: f64,
     /// Half-width of the coarse grid in factors of 2 (3: 1/8 to 8 times the default α and
     /// r; 1: a local search, 1/2 to 2, for large meshes).
     #[arg(long, default_value_t = tvdenoise::tune::COARSE_RADIUS)]
@@ -41,6 +44,7 @@ pub fn run(args: Args) -> Result<()> {
         vertex_iterations: args.vertex_iters,
         reweight_iterations: args.reweight_iters,
         min_iterations: args.min_iters,
+        stop_ramp: args.stop_ramp,
         ..Default::default()
     };
     let quiet = args.json;
@@ -57,11 +61,17 @@ pub fn run(args: Args) -> Result<()> {
     println!("{}", args.noisy.display());
     if res.min_iterations != tvdenoise::filter::MIN_ITERATIONS
         || res.reweight_iterations != tvdenoise::filter::REWEIGHT_ITERATIONS
+        || res.stop_ramp != tvdenoise::filter::STOP_RAMP
     {
         println!(
-            "stop: weights recomputed for {} iterations, the eps stop read from iteration {}",
+            "stop: weights recomputed for {} iterations, the eps stop read from iteration {}{}",
             res.reweight_iterations,
-            res.min_iterations.max(1)
+            res.min_iterations.max(1),
+            if res.stop_ramp > 1.0 {
+                format!(", soft over a factor {}", res.stop_ramp)
+            } else {
+                String::new()
+            }
         );
     }
     println!(

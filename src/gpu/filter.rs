@@ -1419,6 +1419,7 @@ impl<'a> GpuFilter<'a> {
         recorded += n;
         let mut steer = self.execute_steer(&ops)?;
         let mut result_in_prev = false;
+        let mut stop = crate::filter::SoftStop::default();
         for k in 0..max {
             steer = self.finish_solve(steer, &mut recorded)?;
             report.cg_iterations += steer.iterations as usize;
@@ -1444,7 +1445,19 @@ impl<'a> GpuFilter<'a> {
                     "the GPU normal filter diverged (non-finite normals)",
                 ));
             }
-            if self.params.stops(k, change) {
+            let t = self.params.stop_weight(k, change);
+            // An iteration inside the soft stop's ramp gives its normals a weight: N^k is in
+            // N_prev after the speculative start, in N at the cap.
+            let snapshot = if crate::filter::SoftStop::needs_normals(t) {
+                let b = &self.buffers;
+                let src = if last { &b.normals } else { &b.normals_prev };
+                let mut n = bytes_to_v3(&self.execute(&[], Some((src, self.n_faces as u64 * 16)))?);
+                crate::filter::normalize(&mut n);
+                Some(n)
+            } else {
+                None
+            };
+            if stop.add(t, snapshot.as_deref()) {
                 report.converged = true;
                 result_in_prev = !last;
                 break;
@@ -1460,6 +1473,8 @@ impl<'a> GpuFilter<'a> {
         let bytes = self.execute(&ops, Some((&b.normals, self.n_faces as u64 * 16)))?;
         let mut normals = bytes_to_v3(&bytes);
         crate::filter::normalize(&mut normals);
+        report.blended_share = stop.blended_share();
+        let normals = stop.finish(normals);
         report.iterate_seconds = t0.elapsed().as_secs_f64();
         let mut stats = self.stats.get();
         stats.alm_iterations = report.iterations;
