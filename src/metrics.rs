@@ -107,6 +107,16 @@ pub fn face_normal_angles(a: &Mesh, b: &Mesh) -> Result<Vec<f64>> {
     Ok(angles_rad(a, b).into_iter().map(f64::to_degrees).collect())
 }
 
+/// The mean of [`face_normal_angles`] in degrees over the faces that have an angle (eq. 18
+/// as printed, between any two meshes with the same faces); 0 where none has.
+pub fn mean_face_normal_angle(a: &Mesh, b: &Mesh) -> Result<f64> {
+    let (sum, n) = face_normal_angles(a, b)?
+        .into_iter()
+        .filter(|x| x.is_finite())
+        .fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    Ok(if n == 0 { 0.0 } else { sum / n as f64 })
+}
+
 fn angles_rad(a: &Mesh, b: &Mesh) -> Vec<f64> {
     a.faces
         .par_iter()

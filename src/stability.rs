@@ -13,7 +13,7 @@
 //! change of α or r can end the run at another iteration, and the output jumps: that is the
 //! cliff this check finds (README, "Parameters").
 
-use crate::denoise::{run, DenoiseOptions, Denoised, Problem};
+use crate::denoise::{run, DenoiseOptions, DenoiseReport, Denoised, Problem};
 use crate::error::Result;
 use crate::mesh::Mesh;
 use crate::metrics;
@@ -99,19 +99,6 @@ impl Stability {
     }
 }
 
-/// The mean of the angles, leaving out the faces that have none (NaN: degenerate).
-fn mean_angle(angles: &[f64]) -> f64 {
-    let (sum, n) = angles
-        .iter()
-        .filter(|a| a.is_finite())
-        .fold((0.0, 0usize), |(s, n), a| (s + a, n + 1));
-    if n == 0 {
-        0.0
-    } else {
-        sum / n as f64
-    }
-}
-
 /// Runs the check on `noisy` with `opts` (α and r estimated where they are `None`), each
 /// perturbed run with `opts` but α, r, ε and the passes. `clean`, where given, must have
 /// `noisy`'s faces; `step` must lie in (0, 0.5). `context` (usually the file name) prefixes
@@ -130,7 +117,7 @@ pub fn stability(
         ));
     }
     let input_msae_deg = match clean {
-        Some(c) => Some(mean_angle(&metrics::face_normal_angles(noisy, c)?)),
+        Some(c) => Some(metrics::mean_face_normal_angle(noisy, c)?),
         None => None,
     };
     let default_run: Denoised =
@@ -162,11 +149,11 @@ pub fn stability(
             ..explicit.clone()
         };
         let done = run(&problem, &o, None, &mut |_| {})?;
-        let mesh = Mesh::new(done.positions.clone(), noisy.faces.clone());
-        Ok((mesh, parameter, factor, done))
+        let mesh = Mesh::new(done.positions, noisy.faces.clone());
+        Ok((mesh, parameter, factor, done.report))
     };
     // The runs are independent: in parallel on the CPU, one at a time on a device.
-    let outputs: Vec<Result<(Mesh, &'static str, f64, Denoised)>> =
+    let outputs: Vec<Result<(Mesh, &'static str, f64, DenoiseReport)>> =
         if opts.backend == crate::denoise::Backend::Cpu {
             settings.par_iter().map(one).collect()
         } else {
@@ -175,14 +162,14 @@ pub fn stability(
     let mut outputs = outputs.into_iter().collect::<Result<Vec<_>>>()?;
     let msae_of = |m: &Mesh| -> Result<Option<f64>> {
         match clean {
-            Some(c) => Ok(Some(mean_angle(&metrics::face_normal_angles(m, c)?))),
+            Some(c) => Ok(Some(metrics::mean_face_normal_angle(m, c)?)),
             None => Ok(None),
         }
     };
     let (base_mesh, _, _, base_done) = outputs.remove(0);
     let base_msae = msae_of(&base_mesh)?;
     let run_of = |mesh: &Mesh,
-                  done: &Denoised,
+                  report: &DenoiseReport,
                   parameter: &'static str,
                   factor: f64|
      -> Result<StabilityRun> {
@@ -190,16 +177,16 @@ pub fn stability(
         Ok(StabilityRun {
             parameter,
             factor,
-            alpha: done.report.alpha,
-            r: done.report.r,
-            angle_to_base_deg: mean_angle(&metrics::face_normal_angles(mesh, &base_mesh)?),
+            alpha: report.alpha,
+            r: report.r,
+            angle_to_base_deg: metrics::mean_face_normal_angle(mesh, &base_mesh)?,
             msae_deg,
             msae_change: match (msae_deg, base_msae) {
                 (Some(m), Some(b)) if b > 0.0 => Some(m / b - 1.0),
                 _ => None,
             },
-            iterations: done.report.iterations,
-            converged: done.report.converged,
+            iterations: report.iterations,
+            converged: report.converged,
         })
     };
     let perturbed = outputs
@@ -209,8 +196,8 @@ pub fn stability(
     let base = run_of(&base_mesh, &base_done, "none", 1.0)?;
     let estimated = default_run.report.alpha_estimated && default_run.report.r_estimated;
     let (eps, passes) = (default_run.report.eps, default_run.report.output_passes);
-    let default_mesh = Mesh::new(default_run.positions.clone(), noisy.faces.clone());
-    let default = run_of(&default_mesh, &default_run, "none", 1.0)?;
+    let default_mesh = Mesh::new(default_run.positions, noisy.faces.clone());
+    let default = run_of(&default_mesh, &default_run.report, "none", 1.0)?;
     Ok(Stability {
         step,
         eps,

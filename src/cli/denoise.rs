@@ -12,22 +12,10 @@ use tvdenoise::resources;
 use tvdenoise::solver::SolverKind;
 use tvdenoise::{Error, Result};
 
-/// Options shared by every command that runs the denoiser.
+/// How the ALM stops ([`tvdenoise::filter::FilterParams`]): shared by `denoise`'s options and
+/// `tune`, whose oracle is the oracle of one stop.
 #[derive(clap::Args, Debug, Clone)]
-pub struct MethodArgs {
-    /// Fidelity weight α (eq. 8), for the mesh normalised to bounding-box diagonal 1.
-    /// Default: estimated from the input (eq. 16).
-    #[arg(long, allow_negative_numbers = true)]
-    pub alpha: Option<f64>,
-    /// ALM penalty r (eq. 11). Default: estimated from the input (see README "Parameters").
-    #[arg(long, allow_negative_numbers = true)]
-    pub r: Option<f64>,
-    /// Cap K on ALM iterations.
-    #[arg(long = "max-iters", default_value_t = 70)]
-    pub max_iters: usize,
-    /// Stopping threshold ε on ‖N^k − N^{k−1}‖²_V (normalised mesh).
-    #[arg(long, default_value_t = 1e-5, allow_negative_numbers = true)]
-    pub eps: f64,
+pub struct StopArgs {
     /// ALM iterations that recompute the weights w_e (eq. 9) from the current normals; they
     /// stay fixed after. Not in the paper (it recomputes them every iteration: give the
     /// --max-iters value for that, with --min-iters 0); see README "Parameters".
@@ -45,6 +33,38 @@ pub struct MethodArgs {
     /// stop; 2 was measured (README "Parameters", "A soft ε stop").
     #[arg(long = "stop-ramp", default_value_t = tvdenoise::filter::STOP_RAMP)]
     pub stop_ramp: f64,
+}
+
+impl StopArgs {
+    /// These arguments in `opts`.
+    pub fn apply(&self, opts: DenoiseOptions) -> DenoiseOptions {
+        DenoiseOptions {
+            reweight_iterations: self.reweight_iters,
+            min_iterations: self.min_iters,
+            stop_ramp: self.stop_ramp,
+            ..opts
+        }
+    }
+}
+
+/// Options shared by every command that runs the denoiser.
+#[derive(clap::Args, Debug, Clone)]
+pub struct MethodArgs {
+    /// Fidelity weight α (eq. 8), for the mesh normalised to bounding-box diagonal 1.
+    /// Default: estimated from the input (eq. 16).
+    #[arg(long, allow_negative_numbers = true)]
+    pub alpha: Option<f64>,
+    /// ALM penalty r (eq. 11). Default: estimated from the input (see README "Parameters").
+    #[arg(long, allow_negative_numbers = true)]
+    pub r: Option<f64>,
+    /// Cap K on ALM iterations.
+    #[arg(long = "max-iters", default_value_t = 70)]
+    pub max_iters: usize,
+    /// Stopping threshold ε on ‖N^k − N^{k−1}‖²_V (normalised mesh).
+    #[arg(long, default_value_t = 1e-5, allow_negative_numbers = true)]
+    pub eps: f64,
+    #[command(flatten)]
+    pub stop: StopArgs,
     /// Sun et al. vertex-update iterations.
     #[arg(long = "vertex-iters", default_value_t = 35)]
     pub vertex_iters: usize,
@@ -90,14 +110,11 @@ pub struct MethodArgs {
 impl MethodArgs {
     /// The library options these arguments stand for.
     pub fn options(&self) -> DenoiseOptions {
-        DenoiseOptions {
+        self.stop.apply(DenoiseOptions {
             alpha: self.alpha,
             r: self.r,
             max_iterations: self.max_iters,
             eps: self.eps,
-            reweight_iterations: self.reweight_iters,
-            min_iterations: self.min_iters,
-            stop_ramp: self.stop_ramp,
             vertex_iterations: self.vertex_iters,
             solver: self.solver,
             backend: self.backend,
@@ -107,7 +124,7 @@ impl MethodArgs {
             passes: self.passes,
             holdout: !self.no_holdout,
             ..DenoiseOptions::default()
-        }
+        })
     }
 }
 

@@ -38,9 +38,9 @@ pub struct Args {
     /// Vertex-update iterations.
     #[arg(long, default_value_t = 35)]
     pub vertex_iters: usize,
-    /// How soft the ε stop is (as `denoise --stop-ramp`; 1: the paper's hard stop).
-    #[arg(long = "stop-ramp", default_value_t = tvdenoise::filter::STOP_RAMP)]
-    pub stop_ramp: f64,
+    /// The ALM stop of the full runs (as `denoise`'s).
+    #[command(flatten)]
+    pub stop: super::denoise::StopArgs,
 }
 
 /// Largest and mean of a list of non-negative differences.
@@ -81,17 +81,16 @@ pub fn run(args: Args) -> Result<()> {
     let mesh = tvdenoise::mesh::io::read_mesh(&args.input)?;
     let name = args.input.display().to_string();
     let problem = Problem::new(&mesh, &name)?;
-    let opts = DenoiseOptions {
+    let opts = args.stop.apply(DenoiseOptions {
         alpha: args.alpha,
         r: args.r,
         max_iterations: args.max_iters,
         vertex_iterations: args.vertex_iters,
-        stop_ramp: args.stop_ramp,
         solver: SolverKind::Cg,
         // The method's parity, not the parameter check's.
         holdout: false,
         ..DenoiseOptions::default()
-    };
+    });
     opts.validate()?;
     if args.k == 0 {
         return Err(tvdenoise::Error::param("k", "must be at least 1"));

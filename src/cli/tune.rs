@@ -18,16 +18,10 @@ pub struct Args {
     /// Vertex-update iterations of each run.
     #[arg(long = "vertex-iters", default_value_t = 35)]
     pub vertex_iters: usize,
-    /// ALM iterations that recompute the weights w_e (as `denoise --reweight-iters`): the
-    /// oracle of another stop than the default's.
-    #[arg(long = "reweight-iters", default_value_t = tvdenoise::filter::REWEIGHT_ITERATIONS)]
-    pub reweight_iters: usize,
-    /// ALM iterations run before the ε stop is read (as `denoise --min-iters`).
-    #[arg(long = "min-iters", default_value_t = tvdenoise::filter::MIN_ITERATIONS)]
-    pub min_iters: usize,
-    /// How soft the ε stop is (as `denoise --stop-ramp`; 1: the paper's hard stop).
-    #[arg(long = "stop-ramp", default_value_t = tvdenoise::filter::STOP_RAMP)]
-    pub stop_ramp: f64,
+    /// The ALM stop of every run (as `denoise`'s): the oracle of another stop than the
+    /// default's.
+    #[command(flatten)]
+    pub stop: super::denoise::StopArgs,
     /// Half-width of the coarse grid in factors of 2 (3: 1/8 to 8 times the default α and
     /// r; 1: a local search, 1/2 to 2, for large meshes).
     #[arg(long, default_value_t = tvdenoise::tune::COARSE_RADIUS)]
@@ -40,13 +34,10 @@ pub struct Args {
 pub fn run(args: Args) -> Result<()> {
     let noisy = read_mesh(&args.noisy)?;
     let clean = read_mesh(&args.clean)?;
-    let base = tvdenoise::DenoiseOptions {
+    let base = args.stop.apply(tvdenoise::DenoiseOptions {
         vertex_iterations: args.vertex_iters,
-        reweight_iterations: args.reweight_iters,
-        min_iterations: args.min_iters,
-        stop_ramp: args.stop_ramp,
         ..Default::default()
-    };
+    });
     let quiet = args.json;
     let res = tune(&noisy, &clean, &base, args.metric, args.radius, &mut |l| {
         if !quiet {
