@@ -122,8 +122,8 @@ fn sample_of(done: Denoised, noisy: &Mesh, clean: &Mesh, metric: TuneMetric) -> 
         done.report.output_passes,
     );
     let out = done.into_mesh(noisy);
-    let angles = metrics::face_normal_angles(&out, clean)?;
-    let msae_deg = angles.iter().sum::<f64>() / angles.len().max(1) as f64;
+    // Faces degenerate in either mesh have no angle (NaN) and are left out, as `metrics` does.
+    let msae_deg = metrics::mean_face_normal_angle(&out, clean)?;
     let ev2 = match metric {
         TuneMetric::Ev2 => metrics::compare(&out, clean)?.ev2,
         TuneMetric::Msae => f64::NAN,

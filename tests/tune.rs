@@ -131,3 +131,28 @@ fn the_oracle_runs_the_stop_it_is_given() {
     );
     assert!(res.best.msae_deg <= at_held);
 }
+
+#[test]
+fn a_degenerate_face_is_left_out_of_the_oracle_s_mean_angle() {
+    let (mut clean, mut noisy) = noisy_cube(6, 0.2, 3);
+    // A face with a repeated vertex has no normal in either mesh.
+    clean.faces.push([0, 0, 1]);
+    noisy.faces.push([0, 0, 1]);
+    let res = tune(
+        &noisy,
+        &clean,
+        &DenoiseOptions::default(),
+        TuneMetric::Msae,
+        1,
+        &mut |_| {},
+    )
+    .unwrap();
+    for s in &res.samples {
+        assert!(s.msae_deg.is_finite() && s.msae_deg > 0.0, "{s:?}");
+    }
+    // The default's figure is the metrics' own mean angle, which leaves such faces out.
+    let out = tvdenoise::denoise(&noisy, &DenoiseOptions::default()).unwrap();
+    let m = tvdenoise::metrics::compare(&out, &clean).unwrap();
+    assert_eq!(m.n_degenerate_faces, 1);
+    assert!((res.default.msae_deg - m.msae_deg).abs() < 1e-9 * m.msae_deg);
+}
