@@ -120,8 +120,10 @@ pub fn stability(
         Some(c) => Some(metrics::mean_face_normal_angle(noisy, c)?),
         None => None,
     };
-    let default_run: Denoised =
-        Prepared::new(noisy, context, opts)?.run(opts, None, &mut |_| {})?;
+    // The explicit runs need the whole mesh prepared; where the default ran on it whole (no
+    // parts), that is the problem it ran on, not prepared again.
+    let prepared = Prepared::new(noisy, context, opts)?;
+    let default_run: Denoised = prepared.run(opts, None, &mut |_| {})?;
     let (alpha, r) = (default_run.report.alpha, default_run.report.r);
     let explicit = DenoiseOptions {
         alpha: Some(alpha),
@@ -130,7 +132,13 @@ pub fn stability(
         passes: default_run.report.output_passes,
         ..opts.clone()
     };
-    let problem = Problem::with_fold_orientation(noisy, context, explicit.repair_folds)?;
+    let problem = match prepared {
+        Prepared::Whole(problem) => *problem,
+        parts => {
+            drop(parts);
+            Problem::with_fold_orientation(noisy, context, explicit.repair_folds)?
+        }
+    };
     let settings: Vec<(&'static str, f64)> = vec![
         ("none", 1.0),
         ("alpha", 1.0 - step),
