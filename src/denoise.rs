@@ -523,6 +523,10 @@ pub struct DenoiseReport {
     /// Whether the curved restart was tried on a shape the input read as smooth, for the
     /// planes of its first output ([`crate::params::planes_on_smooth`]).
     pub smooth_with_planes: bool,
+    /// Whether the input has under [`crate::params::COARSE_VERTICES`] vertices while α or r
+    /// was estimated: the rule's readings rest on few vertices, and some such inputs came out
+    /// worse than they went in (the summary's `caution:` line says so).
+    pub coarse: bool,
     /// Whether α / r came from the estimate (true) or the user (false).
     pub alpha_estimated: bool,
     pub r_estimated: bool,
@@ -681,6 +685,7 @@ pub fn run(
     drop(rule);
     out.report.alpha_estimated = true;
     out.report.r_estimated = true;
+    out.report.coarse = out.report.n_vertices < crate::params::COARSE_VERTICES;
     out.report.holdout = Some(selection);
     Ok(out)
 }
@@ -711,6 +716,8 @@ fn run_rule(
         alpha,
         r,
         eps: opts.eps,
+        coarse: problem.topology.n_vertices < crate::params::COARSE_VERTICES
+            && (opts.alpha.is_none() || opts.r.is_none()),
         alpha_estimated: opts.alpha.is_none(),
         r_estimated: opts.r.is_none(),
         reweight_iterations: opts.reweight_iterations,

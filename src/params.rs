@@ -266,6 +266,15 @@ pub const IMPULSIVE_SPIKE_SHARE: f64 = 0.008;
 /// 30% moved, keeps none: 18.2° → 18.1° from 18.9°). The threshold sits in the gap, near its
 /// geometric middle.
 pub const SPIKY_SHARE_FINE: f64 = 0.0037;
+/// Inputs with fewer vertices are flagged coarse ([`crate::denoise::DenoiseReport::coarse`]):
+/// the default's readings of the noise and the shape (the normal spread's histogram, the
+/// height-noise medians, the spike share, the hold-out check's held-out vertices) rest on too
+/// few vertices to be sure. Measured on the 384 inputs of `tvdenoise generate-set` (seed 11):
+/// of the 248 under 1,000 vertices (20–866), 27 came out worse than their input (20 of the 96
+/// under 100 vertices); of the 136 from 1,025 to 9,086 vertices none did, nor did any of the
+/// 21 of `../shared/data` or the 40 made from the five meshes outside (1.9k–35k vertices).
+pub const COARSE_VERTICES: usize = 1000;
+
 /// See [`SPIKY_SHARE_FINE`]: the vertex count from which it holds, the one from which the
 /// tail test is made too ([`IMPULSIVE_TAIL_MIN_VERTICES`]). Coarse shapes read up to 3.9%
 /// under Gaussian noise (a 26-vertex cube), their bends standing alone.

@@ -68,6 +68,8 @@ pub struct PartSummary {
     pub output_passes: usize,
     pub iterations: usize,
     pub converged: bool,
+    /// [`crate::denoise::DenoiseReport::coarse`] of the part.
+    pub coarse: bool,
 }
 
 impl Prepared {
@@ -270,7 +272,9 @@ fn merge_reports(
             output_passes: r.output_passes,
             iterations: r.iterations,
             converged: r.converged,
+            coarse: r.coarse,
         })
         .collect();
+    out.coarse = reports.iter().any(|r| r.coarse);
     out
 }

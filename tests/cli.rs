@@ -42,6 +42,7 @@ fn denoises_the_default_input_and_reports_json() {
     // Two passes; the part's curved patch keeps it off the planar restart.
     assert_eq!(v["passes"], 2);
     assert_eq!(v["planar_restart"], false);
+    assert_eq!(v["coarse"], false);
     assert!(v["curved_share"].as_f64().unwrap() > tvdenoise::params::PLANAR_SHARE_CURVED);
     let o = bin()
         .args(["denoise", "data/part_noisy.obj", "--force", "-o"])
@@ -56,6 +57,58 @@ fn denoises_the_default_input_and_reports_json() {
             && text.contains("normal filter: 2 passes"),
         "{text}"
     );
+}
+
+#[test]
+fn a_coarse_input_is_flagged_where_its_parameters_were_estimated() {
+    use tvdenoise::mesh::io::{write_mesh, WriteOptions};
+    use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
+    // A torus of 8 × 8 = 64 vertices under σ = 0.2 along the normals.
+    let clean = tvdenoise::generate::torus(8, 8, 0.4);
+    assert!(clean.n_vertices() < tvdenoise::params::COARSE_VERTICES);
+    let noisy = add_noise(
+        &clean,
+        &NoiseOptions {
+            sigma: 0.2,
+            mode: NoiseMode::Normal,
+            fraction: 0.1,
+            seed: 5,
+        },
+    )
+    .unwrap();
+    let input = tmp("coarse_torus.obj");
+    let out = tmp("coarse_torus_out.obj");
+    for p in [&input, &out] {
+        let _ = std::fs::remove_file(p);
+    }
+    write_mesh(&input, &noisy, &WriteOptions::default()).unwrap();
+    let run = |extra: &[&str], json: bool| {
+        let mut c = bin();
+        c.arg("denoise")
+            .arg(&input)
+            .arg("-o")
+            .arg(&out)
+            .arg("--force");
+        c.args(extra);
+        if json {
+            c.arg("--json");
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let text = run(&[], false);
+    assert!(
+        text.contains("caution: 64 vertices is under 1000"),
+        "{text}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&run(&[], true)).unwrap();
+    assert_eq!(v["coarse"], true);
+    // Given α and r, nothing was estimated from the few vertices: no caution.
+    let given = ["--alpha", "50", "--r", "0.5"];
+    assert!(!run(&given, false).contains("caution:"));
+    let v: serde_json::Value = serde_json::from_str(&run(&given, true)).unwrap();
+    assert_eq!(v["coarse"], false);
 }
 
 #[test]

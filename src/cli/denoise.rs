@@ -279,6 +279,9 @@ fn print_summary(s: &Summary) {
         r.r,
         src(r.r_estimated)
     );
+    if r.coarse {
+        println!("{}", coarse_caution(r));
+    }
     if let Some(e) = &r.estimate {
         println!(
             "surface: {} (flatness {:.2} from normal spread {:.3}{}, plainness {:.2} from erosion {}), {} noise, height noise {:.3} (median) / {:.3} (rms) of the edge length",
@@ -468,6 +471,7 @@ fn print_summary(s: &Summary) {
                 (p.detail_restart, ", detailed restart"),
                 (p.impulse_restart, ", impulse restart"),
                 (p.impulse_kept.is_some(), ", unmoved vertices kept"),
+                (p.coarse, ", coarse"),
             ]
             .iter()
             .filter(|(on, _)| *on)
@@ -531,4 +535,24 @@ fn print_summary(s: &Summary) {
     if let Some(p) = s.peak_memory_bytes {
         println!("peak memory: {}", resources::mib(p));
     }
+}
+
+/// The summary's `caution:` line for a coarse input ([`tvdenoise::DenoiseReport::coarse`]).
+fn coarse_caution(r: &tvdenoise::DenoiseReport) -> String {
+    let limit = tvdenoise::params::COARSE_VERTICES;
+    let what = if r.parts.is_empty() {
+        format!("{} vertices is under {limit}", r.n_vertices)
+    } else {
+        let n = r.parts.iter().filter(|p| p.coarse).count();
+        format!(
+            "{n} of the {} parts have under {limit} vertices",
+            r.parts.len()
+        )
+    };
+    format!(
+        "caution: {what}, too few for the estimated parameters to be sure: on the project's \
+         generated meshes about one in nine such inputs came out worse than it went in \
+         (README \"Parameters\", `params::COARSE_VERTICES`). Compare the output with the input, \
+         or give --alpha and --r (`tvdenoise tune` finds them against a clean mesh)"
+    )
 }
