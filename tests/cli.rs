@@ -450,6 +450,23 @@ fn generate_set_writes_a_data_folder_that_eval_scores_and_keeps_it() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(report.join("report.md")).unwrap();
     assert!(md.contains("cube_2_normal_s0.2"), "{md}");
+    // The cube of `--n 2` is coarse: the report counts it, and says so.
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report.join("report.json")).unwrap())
+            .unwrap();
+    let entry = &json["entries"][0];
+    assert!(
+        entry["denoise"]["n_vertices"].as_u64().unwrap()
+            < tvdenoise::params::COARSE_VERTICES as u64
+    );
+    assert_eq!(entry["denoise"]["coarse"], true);
+    assert_eq!(json["summary"]["coarse"], 1);
+    let better = json["summary"]["better_than_noisy"].as_u64().unwrap();
+    assert_eq!(json["summary"]["coarse_better_than_noisy"], better);
+    assert!(
+        md.contains("of the 1 flagged coarse, under 1000 vertices"),
+        "{md}"
+    );
 }
 
 #[test]

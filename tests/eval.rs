@@ -89,11 +89,15 @@ fn eval_writes_reports_and_improves_on_the_noise() {
         // Not in the notes' table: no peer, no ratio.
         assert!(e["peer"].is_null() && e["ratio_to_peer"].is_null());
     }
-    // Without peers the summary says so rather than "beats the peer on 0/2".
+    // Without peers the summary says so rather than "beats the peer on 0/2"; the two cubes
+    // are coarse, and it counts them.
     assert!(
-        md.contains("better than the noisy input on 2/2; no input has a tuned peer."),
+        md.contains(
+            "better than the noisy input on 2/2 (of the 2 flagged coarse, under 1000 vertices: 2); no input has a tuned peer."
+        ),
         "{md}"
     );
+    assert_eq!(json["summary"]["coarse"], 2);
     assert_eq!(json["summary"]["with_peer"], 0);
     // Without --stability the report has no such figures.
     assert!(json["summary"]["stability_checked"].is_null());

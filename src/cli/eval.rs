@@ -78,6 +78,8 @@ struct RunSummary {
     peak_memory_bytes: Option<u64>,
     /// Wall time of the child process as seen from here (start-up included).
     process_seconds: f64,
+    /// The child's `coarse` ([`tvdenoise::DenoiseReport::coarse`]).
+    coarse: bool,
 }
 
 /// What a `stability --json` child printed (the fields the report uses).
@@ -157,6 +159,10 @@ struct Summary {
     inputs: usize,
     failed: usize,
     better_than_noisy: usize,
+    /// Inputs flagged coarse ([`tvdenoise::params::COARSE_VERTICES`]), and of those the ones
+    /// better than their noisy input.
+    coarse: usize,
+    coarse_better_than_noisy: usize,
     /// Inputs that have a tuned peer in `NOTES.md` (none in a generated folder).
     with_peer: usize,
     beats_peer: usize,
@@ -522,9 +528,19 @@ fn markdown(rep: &EvalReport, bench_svg: Option<&str>, bench: Option<&ScalingRep
             fmt_opt(rep.summary.geomean_ratio_to_peer, |v| format!("{v:.3}"))
         )
     };
+    let coarse = if rep.summary.coarse == 0 {
+        String::new()
+    } else {
+        format!(
+            " (of the {} flagged coarse, under {} vertices: {})",
+            rep.summary.coarse,
+            tvdenoise::params::COARSE_VERTICES,
+            rep.summary.coarse_better_than_noisy
+        )
+    };
     let _ = writeln!(
         s,
-        "\n**Summary**: better than the noisy input on {}/{}; {peers}.\n",
+        "\n**Summary**: better than the noisy input on {}/{}{coarse}; {peers}.\n",
         rep.summary.better_than_noisy, rep.summary.inputs,
     );
     if let (Some(checked), Some(stable)) = (rep.summary.stability_checked, rep.summary.stable) {
@@ -945,20 +961,27 @@ pub fn run(args: Args) -> Result<()> {
 
     let ok: Vec<&EntryResult> = results.iter().filter(|r| r.error.is_none()).collect();
     let ratios: Vec<f64> = ok.iter().filter_map(|r| r.ratio_to_peer).collect();
+    let better = |r: &&&EntryResult| matches!((r.metrics, r.noisy_metrics), (Some(m), Some(n)) if m.msae_deg < n.msae_deg);
+    let coarse: Vec<&EntryResult> = ok
+        .iter()
+        .copied()
+        .filter(|r| r.denoise.as_ref().is_some_and(|d| d.coarse))
+        .collect();
     let summary = Summary {
         inputs: results.len(),
         failed: results.len() - ok.len(),
-        better_than_noisy: ok
-            .iter()
-            .filter(|r| matches!((r.metrics, r.noisy_metrics), (Some(m), Some(n)) if m.msae_deg < n.msae_deg))
-            .count(),
+        better_than_noisy: ok.iter().filter(better).count(),
+        coarse: coarse.len(),
+        coarse_better_than_noisy: coarse.iter().filter(better).count(),
         with_peer: ratios.len(),
         beats_peer: ratios.iter().filter(|&&q| q < 1.0).count(),
         geomean_ratio_to_peer: (!ratios.is_empty())
             .then(|| (ratios.iter().map(|q| q.ln()).sum::<f64>() / ratios.len() as f64).exp()),
-        stability_checked: args
-            .stability
-            .then(|| ok.iter().filter(|r| matches!(r.stability, Some(Ok(_)))).count()),
+        stability_checked: args.stability.then(|| {
+            ok.iter()
+                .filter(|r| matches!(r.stability, Some(Ok(_))))
+                .count()
+        }),
         stable: args.stability.then(|| {
             ok.iter()
                 .filter(|r| matches!(&r.stability, Some(Ok(s)) if s.stable))
