@@ -570,6 +570,15 @@ pub struct DenoiseReport {
     pub holdout: Option<crate::holdout::Selection>,
 }
 
+impl DenoiseReport {
+    /// [`DenoiseReport::coarse`] from the mesh's vertex count and whether α or r was
+    /// estimated.
+    pub fn reads_coarse(&self) -> bool {
+        self.n_vertices < crate::params::COARSE_VERTICES
+            && (self.alpha_estimated || self.r_estimated)
+    }
+}
+
 /// The result of a run: the denoised positions (input frame), the filtered normals and the
 /// report.
 #[derive(Debug, Clone)]
@@ -685,7 +694,7 @@ pub fn run(
     drop(rule);
     out.report.alpha_estimated = true;
     out.report.r_estimated = true;
-    out.report.coarse = out.report.n_vertices < crate::params::COARSE_VERTICES;
+    out.report.coarse = out.report.reads_coarse();
     out.report.holdout = Some(selection);
     Ok(out)
 }
@@ -716,8 +725,6 @@ fn run_rule(
         alpha,
         r,
         eps: opts.eps,
-        coarse: problem.topology.n_vertices < crate::params::COARSE_VERTICES
-            && (opts.alpha.is_none() || opts.r.is_none()),
         alpha_estimated: opts.alpha.is_none(),
         r_estimated: opts.r.is_none(),
         reweight_iterations: opts.reweight_iterations,
@@ -726,6 +733,7 @@ fn run_rule(
         vertex_iterations: opts.vertex_iterations,
         ..Default::default()
     };
+    report.coarse = report.reads_coarse();
     // `auto` takes a real GPU only: a software adapter (lavapipe) is slower than the CPU path.
     let owned: Option<crate::gpu::GpuContext>;
     let mut auto_note = None;
