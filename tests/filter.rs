@@ -411,6 +411,32 @@ fn the_soft_stop_weight_ramps_from_eps_times_the_ramp_down_to_eps_over_it() {
     assert_eq!(hard.stop_weight(3, 1.01e-5), 0.0);
 }
 
+/// The noisy cube's filter at its estimated α and r with the ε stop's ramp `stop_ramp`: the
+/// problem, the parameters, and the run's output and report.
+fn cube_run_with_ramp(
+    stop_ramp: f64,
+) -> (
+    Problem,
+    tvdenoise::filter::FilterParams,
+    Vec<[f64; 3]>,
+    tvdenoise::filter::FilterReport,
+) {
+    use tvdenoise::filter::{FilterParams, NormalFilter};
+    let (_, noisy) = noisy_cube();
+    let problem = Problem::new(&noisy, "cube").unwrap();
+    let params = FilterParams {
+        alpha: problem.estimate.alpha,
+        r: problem.estimate.r,
+        stop_ramp,
+        ..FilterParams::default()
+    };
+    let (out, report) = NormalFilter::new(&problem.topology, &problem.geometry, params)
+        .unwrap()
+        .run(&problem.normals_in, |_| {})
+        .unwrap();
+    (problem, params, out, report)
+}
+
 /// Runs Algorithm 1 step by step and returns every iteration's change and normals, up to the
 /// first change under `until` (or the cap).
 fn iterates(
@@ -434,17 +460,8 @@ fn iterates(
 
 #[test]
 fn the_soft_stop_gives_the_iterates_mean_over_their_stop_weights() {
-    use tvdenoise::filter::{normalize, FilterParams, NormalFilter};
-    let (_, noisy) = noisy_cube();
-    let problem = Problem::new(&noisy, "cube").unwrap();
-    let params = FilterParams {
-        alpha: problem.estimate.alpha,
-        r: problem.estimate.r,
-        stop_ramp: 2.0,
-        ..FilterParams::default()
-    };
-    let mut f = NormalFilter::new(&problem.topology, &problem.geometry, params).unwrap();
-    let (out, report) = f.run(&problem.normals_in, |_| {}).unwrap();
+    use tvdenoise::filter::normalize;
+    let (problem, params, out, report) = cube_run_with_ramp(2.0);
     // The same by hand: Σ_k t_k Π_{j<k} (1 − t_j) N^k, the mass left on the last.
     let its = iterates(&problem, params, params.eps / params.stop_ramp);
     assert_eq!(its.len(), report.iterations);
@@ -481,17 +498,7 @@ fn the_soft_stop_gives_the_iterates_mean_over_their_stop_weights() {
 
 #[test]
 fn with_a_ramp_of_one_the_output_is_the_first_iterate_under_eps() {
-    use tvdenoise::filter::{FilterParams, NormalFilter};
-    let (_, noisy) = noisy_cube();
-    let problem = Problem::new(&noisy, "cube").unwrap();
-    let params = FilterParams {
-        alpha: problem.estimate.alpha,
-        r: problem.estimate.r,
-        stop_ramp: 1.0,
-        ..FilterParams::default()
-    };
-    let mut f = NormalFilter::new(&problem.topology, &problem.geometry, params).unwrap();
-    let (out, report) = f.run(&problem.normals_in, |_| {}).unwrap();
+    let (problem, params, out, report) = cube_run_with_ramp(1.0);
     let its = iterates(&problem, params, params.eps);
     assert_eq!(report.iterations, its.len());
     assert_eq!(report.blended_share, 0.0);
