@@ -60,7 +60,9 @@
 //! the error against the clean normals plus a constant, as above, but of normals (correlation
 //! 0.97 on both). A candidate the patches put [`PATCH_T`] standard errors below the rule, and
 //! the vertices [`PATCH_AGREE_T`] below too, is taken first (bone, σ = 0.3: 6.13° → 4.72°, the
-//! oracle's 4.72°).
+//! oracle's 4.72°). Where the patches' filling took little but noise from the input
+//! ([`patch_detail`] under [`PATCH_DETAIL_RATIO`]) the vertices need not agree (the 56k-face
+//! bunny under σ = 0.2: 4.97° → 4.53°, oracle 4.45°).
 //!
 //! **Rounds.** Under Gaussian noise, where the grid takes another candidate, the grid is run
 //! again around it and scored against it, up to [`HOLDOUT_ROUNDS`] rounds: on coarse shapes
@@ -574,6 +576,10 @@ pub fn hold_out_impulses(
 pub struct HeldOutPatches {
     pub positions: Vec<V3>,
     pub patches: Vec<Vec<u32>>,
+    /// Σ over the patches' vertices of the squared offset of their input position from the
+    /// filling (before its fresh noise), along the vertex normal, in units of the local mean
+    /// edge length; and how many vertices that sums ([`patch_detail`] reads it).
+    pub fill_offsets: (f64, usize),
 }
 
 /// Holds out patches of `positions` for Gaussian noise, in folds (seeds `seed`, `seed + 1`,
@@ -680,6 +686,17 @@ pub fn hold_out_patches(
             }
         }
         let filled = pos.clone();
+        let mut fill_offsets = (0.0, 0usize);
+        for &u in &members {
+            if let Some(st) = star(topology, faces, &filled, u as usize) {
+                let d = crate::operators::sub(positions[u as usize], filled[u as usize]);
+                let h = crate::operators::dot(d, st.normal) / st.edge;
+                if h.is_finite() {
+                    fill_offsets.0 += h * h;
+                    fill_offsets.1 += 1;
+                }
+            }
+        }
         for &u in &members {
             if let Some(st) = star(topology, faces, &filled, u as usize) {
                 let d = sigma * st.edge * rng.gaussian();
@@ -693,6 +710,7 @@ pub fn hold_out_patches(
         out.push(HeldOutPatches {
             positions: pos,
             patches,
+            fill_offsets,
         });
     }
     out
@@ -732,6 +750,38 @@ pub const IMPULSE_PATCH_MARGIN: f64 = 0.1;
 /// normals, where the patches put half the α 7.2 standard errors below the rule and the
 /// vertices 0.6 (at 0.984 of its score), went 5.24° → 4.32° (oracle 4.03°).
 pub const PATCH_AGREE_T: f64 = 1.0;
+
+/// … unless the patches read no detail of their own size ([`patch_detail`] under this):
+/// then the vertices need not agree. Where the input stands off the patches' filling by
+/// little more than the noise the check adds, the filling took nothing from it but noise and
+/// the patches' score is the one to trust; the vertices' score reads positions, which say
+/// little of the normals, and on a fine organic mesh it prefers the rule while the normals
+/// prefer less smoothing. Measured (`eval`, the default against a build without the
+/// agreement): of the 20 Gaussian inputs outside, 4 changed, all better: the 56k-face bunny
+/// under σ = 0.1 / 0.2 / 0.3, 3.627 / 4.973 / 5.646° → 3.509 / 4.534 / 5.205° (oracle 3.365
+/// / 4.454 / 5.136°), read 2.76 / 1.64 / 1.46, and bone under σ = 0.2, 4.319° → 4.226°,
+/// read 2.84. Of the 136 Gaussian inputs generated (`generate-set`), 4 changed: better a
+/// 559-vertex bullet under σ = 0.1 (2.44° → 2.03°, read 7.9) and a 360-vertex torus under
+/// σ = 0.3 (6.56° → 6.09°, 3.4); worse a bumpy sphere of 3.5k vertices under σ = 0.1
+/// (6.70° → 8.02°, read 3.52: bumps a few edges wide) and a 1.8k-vertex scanned surface under
+/// isotropic σ = 0.3 (11.65° → 12.06°, 2.09). The plain spheres read 1.5–4.5, the more the
+/// coarser the sphere and the lower the noise (the filling cuts across the curvature), so the
+/// threshold stays low.
+pub const PATCH_DETAIL_RATIO: f64 = 3.0;
+
+/// The detail the patches' filling took from the input, against the noise the check adds:
+/// the mean over the patches' vertices of their squared input offset from the filling along
+/// the normal ([`HeldOutPatches::fill_offsets`]) over `sigma²` (both in units of the local
+/// mean edge length). Gaussian noise of σ along the normals on a flat surface reads about 1
+/// (the filling is the neighbours' mean, and their noise mostly averages out); detail at the
+/// patches' scale, or curvature the filling cuts across, adds to it. `None` where there are no
+/// patches or `sigma` is not positive.
+pub fn patch_detail(patches: &[HeldOutPatches], sigma: f64) -> Option<f64> {
+    let (sum, count) = patches.iter().fold((0.0, 0usize), |(s, c), p| {
+        (s + p.fill_offsets.0, c + p.fill_offsets.1)
+    });
+    (count > 0 && sigma > 0.0).then(|| sum / count as f64 / (sigma * sigma))
+}
 
 /// Each patch's mean squared distance of its scored faces' output unit normals from their
 /// input unit normals.
@@ -807,6 +857,10 @@ pub struct Selection {
     /// Patches held out ([`hold_out_patches`]; 0 where none were). Under impulsive noise, the
     /// held-out vertices, whose faces are scored on their normals as a patch's.
     pub patches: usize,
+    /// [`patch_detail`] of the patches held out (`None` where none were): under
+    /// [`PATCH_DETAIL_RATIO`] a candidate is taken on the patches' score without the
+    /// vertices' agreeing.
+    pub patch_detail: Option<f64>,
     /// Folds held out ([`folds`]): 1 from [`HOLDOUT_FOLD_VERTICES`] vertices up
     /// ([`IMPULSE_HOLDOUT_FOLD_VERTICES`] under impulsive noise).
     pub folds: usize,
@@ -836,13 +890,19 @@ impl Selection {
     /// [`PATCH_T`] standard errors, and whose vertex score is under it by [`PATCH_AGREE_T`]
     /// or at all, comes first: the best patch score of those.
     pub fn choose(candidates: &[Candidate], held_out: usize) -> usize {
-        Self::choose_with(candidates, held_out, 0.0)
+        Self::choose_with(candidates, held_out, 0.0, true)
     }
 
     /// [`Selection::choose`], where a candidate taken on the patches' score must score under
     /// `1 − patch_margin` of the rule's patch score too ([`IMPULSE_PATCH_MARGIN`] under
-    /// impulsive noise).
-    pub fn choose_with(candidates: &[Candidate], held_out: usize, patch_margin: f64) -> usize {
+    /// impulsive noise), and needs its vertex score to agree only where `vertices_agree`
+    /// (the patches read detail: [`PATCH_DETAIL_RATIO`]).
+    pub fn choose_with(
+        candidates: &[Candidate],
+        held_out: usize,
+        patch_margin: f64,
+        vertices_agree: bool,
+    ) -> usize {
         let Some(rule) = candidates.first() else {
             return 0;
         };
@@ -856,7 +916,9 @@ impl Selection {
                         if s.is_finite()
                             && s < rule_patch * (1.0 - patch_margin)
                             && t < -PATCH_T
-                            && (c.t < -PATCH_AGREE_T || c.score < rule.score) =>
+                            && (!vertices_agree
+                                || c.t < -PATCH_AGREE_T
+                                || c.score < rule.score) =>
                     {
                         Some((i, s))
                     }
@@ -985,6 +1047,8 @@ pub fn select(
     } else {
         Vec::new()
     };
+    let detail = patch_detail(&patch_folds, sigma);
+    let vertices_agree = detail.is_none_or(|d| d >= PATCH_DETAIL_RATIO);
     // Every held-out mesh: the vertices' folds, then the patches'. The check never fails a
     // run the rule could make: where a held-out mesh cannot be prepared, there is no check.
     // A held-out mesh's vertices, and the patches whose normals are scored: under impulsive
@@ -1170,7 +1234,8 @@ pub fn select(
             Mode::Gaussian => 0.0,
             Mode::Impulsive => IMPULSE_PATCH_MARGIN,
         };
-        let local = Selection::choose_with(&round_candidates, held_out, patch_margin);
+        let local =
+            Selection::choose_with(&round_candidates, held_out, patch_margin, vertices_agree);
         // The report lists every round's candidates but its base (the one the round before
         // chose, listed there).
         let offset = candidates.len();
@@ -1187,6 +1252,7 @@ pub fn select(
         mode,
         sigma,
         held_out,
+        patch_detail: detail,
         folds: n_folds,
         patches,
         candidates,
@@ -1415,11 +1481,11 @@ mod tests {
         let inside = p(0.98, -1.5, 0.95, -5.0);
         assert_eq!(Selection::choose(&[rule, inside], 1000), 1);
         assert_eq!(
-            Selection::choose_with(&[rule, inside], 1000, IMPULSE_PATCH_MARGIN),
+            Selection::choose_with(&[rule, inside], 1000, IMPULSE_PATCH_MARGIN, true),
             0
         );
         assert_eq!(
-            Selection::choose_with(&[rule, inside, p(0.99, -1.2, 0.5, -4.0)], 1000, 0.1),
+            Selection::choose_with(&[rule, inside, p(0.99, -1.2, 0.5, -4.0)], 1000, 0.1, true),
             2
         );
         // The vertices' score under the rule's agrees, however few standard errors.
@@ -1433,6 +1499,16 @@ mod tests {
             0
         );
         assert_eq!(Selection::choose(&[rule, p(1.02, 0.5, 0.8, -9.0)], 1000), 0);
+        // Where the patches read no detail of their own (PATCH_DETAIL_RATIO), the vertices
+        // against do not stop the patches' choice; a patch score not significant still does.
+        assert_eq!(
+            Selection::choose_with(&[rule, p(1.02, 0.5, 0.8, -9.0)], 1000, 0.0, false),
+            1
+        );
+        assert_eq!(
+            Selection::choose_with(&[rule, p(1.02, 0.5, 0.9, -1.5)], 1000, 0.0, false),
+            0
+        );
         assert_eq!(
             Selection::choose(
                 &[rule, p(1.02, 0.5, 0.8, -9.0), p(0.9, -4.0, 1.1, 3.0)],
@@ -1451,6 +1527,36 @@ mod tests {
             Selection::choose(&[failed, p(0.98, -1.5, 0.9, -3.0)], 1000),
             0
         );
+    }
+
+    #[test]
+    fn patch_detail_reads_the_noise_near_one_and_bumps_above_the_ratio() {
+        let detail = |mesh: &Mesh, noise: f64, sigma: f64| {
+            let noisy = if noise > 0.0 {
+                let opts = crate::noise::NoiseOptions {
+                    sigma: noise,
+                    seed: 5,
+                    ..Default::default()
+                };
+                crate::noise::add_noise(mesh, &opts).unwrap()
+            } else {
+                mesh.clone()
+            };
+            let topo = crate::topology::Topology::new(noisy.positions.len(), &noisy.faces);
+            let folds = hold_out_patches(&topo, &noisy.faces, &noisy.positions, sigma, 9, 400, 2);
+            patch_detail(&folds, sigma).unwrap()
+        };
+        // A sphere fine enough that the filling hardly cuts across its curvature: the noise
+        // alone reads near 1, the clean sphere near 0.
+        let sphere = crate::generate::sphere(32);
+        let plain = detail(&sphere, 0.2, 0.2);
+        assert!((0.7..1.6).contains(&plain), "plain sphere: {plain}");
+        let clean = detail(&sphere, 0.0, 0.2);
+        assert!(clean < 0.5, "clean sphere: {clean}");
+        // Bumps a few edges wide (generate's defaults) are detail the filling takes away.
+        let bumpy = detail(&crate::generate::bumpy_sphere(32, 0.03, 12.0), 0.1, 0.1);
+        assert!(bumpy > PATCH_DETAIL_RATIO, "bumpy sphere: {bumpy}");
+        assert_eq!(patch_detail(&[], 0.2), None);
     }
 
     #[test]

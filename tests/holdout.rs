@@ -65,6 +65,7 @@ fn on_fandisk_the_check_keeps_the_rules_output_bit_for_bit() {
             assert!(h.held_out > 0 && h.candidates.len() > 1);
             // A shape of planes holds out no patches: their filling would round the creases.
             assert_eq!(h.patches, 0, "{file}");
+            assert_eq!(h.patch_detail, None, "{file}");
             assert!(h.candidates.iter().all(|c| c.patch_score.is_none()));
         }
         let rule = denoise(&problem, false);
@@ -189,6 +190,13 @@ fn the_check_runs_only_with_both_parameters_estimated_on_meshes_it_can_read() {
     let h = checked.report.holdout.expect("the check ran");
     assert!(problem.estimate.flatness < tvdenoise::holdout::PATCH_MAX_FLATNESS);
     assert!(h.patches > 0, "{h:?}");
+    // A plain sphere under noise along its normals: its patches' filling takes the noise and
+    // hardly anything else, so their score may stand without the vertices'.
+    assert!(
+        h.patch_detail
+            .is_some_and(|d| d > 0.5 && d < tvdenoise::holdout::PATCH_DETAIL_RATIO),
+        "{h:?}"
+    );
     assert!(h
         .candidates
         .iter()

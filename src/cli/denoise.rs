@@ -426,7 +426,17 @@ fn print_summary(s: &Summary) {
         let patches = match (h.patches, h.mode) {
             (0, _) => String::new(),
             (_, tvdenoise::holdout::Mode::Impulsive) => " (their faces scored too)".to_string(),
-            (n, tvdenoise::holdout::Mode::Gaussian) => format!(" and {n} patches"),
+            (n, tvdenoise::holdout::Mode::Gaussian) => match h.patch_detail {
+                Some(d) => {
+                    let limit = tvdenoise::holdout::PATCH_DETAIL_RATIO;
+                    if d < limit {
+                        format!(" and {n} patches (detail {d:.2}, under {limit}: their score stands alone)")
+                    } else {
+                        format!(" and {n} patches (detail {d:.2}, from {limit}: the vertices' score must agree)")
+                    }
+                }
+                None => format!(" and {n} patches"),
+            },
         };
         println!(
             "hold-out check: {} vertices in {} fold(s){patches} held out with noise {:.3} of the edge length, {} candidates in {:.2} s: {}",
