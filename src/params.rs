@@ -273,6 +273,9 @@ pub const SPIKY_SHARE_FINE: f64 = 0.0037;
 /// of the 248 under 1,000 vertices (14–866), 27 came out worse than their input (20 of the 96
 /// under 100 vertices); of the 136 from 1,025 to 9,086 vertices none did, nor did any of the
 /// 21 of `../shared/data` or the 40 made from the five meshes outside (1.9k–28k vertices).
+/// Detail near the sampling limit is another matter, which no vertex count marks: bumpy
+/// spheres with bumps under four edges wide, under low noise, came out worse than their input
+/// at 1.5k–13.8k vertices too (README, "Detail near the sampling limit").
 pub const COARSE_VERTICES: usize = 1000;
 
 /// See [`SPIKY_SHARE_FINE`]: the vertex count from which it holds, the one from which the
