@@ -689,16 +689,12 @@ pub fn hold_out_patches(
         let mut fill_offsets = (0.0, 0usize);
         for &u in &members {
             if let Some(st) = star(topology, faces, &filled, u as usize) {
-                let d = crate::operators::sub(positions[u as usize], filled[u as usize]);
-                let h = crate::operators::dot(d, st.normal) / st.edge;
+                let off = crate::operators::sub(positions[u as usize], filled[u as usize]);
+                let h = crate::operators::dot(off, st.normal) / st.edge;
                 if h.is_finite() {
                     fill_offsets.0 += h * h;
                     fill_offsets.1 += 1;
                 }
-            }
-        }
-        for &u in &members {
-            if let Some(st) = star(topology, faces, &filled, u as usize) {
                 let d = sigma * st.edge * rng.gaussian();
                 if d.is_finite() {
                     pos[u as usize] =
@@ -772,9 +768,10 @@ pub const PATCH_DETAIL_RATIO: f64 = 3.0;
 /// The detail the patches' filling took from the input, against the noise the check adds:
 /// the mean over the patches' vertices of their squared input offset from the filling along
 /// the normal ([`HeldOutPatches::fill_offsets`]) over `sigma²` (both in units of the local
-/// mean edge length). Gaussian noise of σ along the normals on a flat surface reads about 1
-/// (the filling is the neighbours' mean, and their noise mostly averages out); detail at the
-/// patches' scale, or curvature the filling cuts across, adds to it. `None` where there are no
+/// mean edge length). Gaussian noise of σ along the normals reads a little over 1 (the
+/// vertex's own noise, and the share of its neighbours' that the filling keeps: 1.29 on a
+/// fine sphere); detail at the patches' scale, or curvature the filling cuts across, adds to
+/// it. `None` where there are no
 /// patches or `sigma` is not positive.
 pub fn patch_detail(patches: &[HeldOutPatches], sigma: f64) -> Option<f64> {
     let (sum, count) = patches.iter().fold((0.0, 0usize), |(s, c), p| {
