@@ -780,6 +780,13 @@ pub fn patch_detail(patches: &[HeldOutPatches], sigma: f64) -> Option<f64> {
     (count > 0 && sigma > 0.0).then(|| sum / count as f64 / (sigma * sigma))
 }
 
+/// Whether a candidate taken on the patches' score needs the vertices' score to agree
+/// ([`PATCH_AGREE_T`]): unless the patches read under [`PATCH_DETAIL_RATIO`]
+/// ([`patch_detail`]; `None`, no patches, keeps the agreement).
+pub fn vertices_must_agree(patch_detail: Option<f64>) -> bool {
+    patch_detail.is_none_or(|d| d >= PATCH_DETAIL_RATIO)
+}
+
 /// Each patch's mean squared distance of its scored faces' output unit normals from their
 /// input unit normals.
 pub fn normal_errors(
@@ -1045,7 +1052,7 @@ pub fn select(
         Vec::new()
     };
     let detail = patch_detail(&patch_folds, sigma);
-    let vertices_agree = detail.is_none_or(|d| d >= PATCH_DETAIL_RATIO);
+    let vertices_agree = vertices_must_agree(detail);
     // Every held-out mesh: the vertices' folds, then the patches'. The check never fails a
     // run the rule could make: where a held-out mesh cannot be prepared, there is no check.
     // A held-out mesh's vertices, and the patches whose normals are scored: under impulsive

@@ -429,10 +429,10 @@ fn print_summary(s: &Summary) {
             (n, tvdenoise::holdout::Mode::Gaussian) => match h.patch_detail {
                 Some(d) => {
                     let limit = tvdenoise::holdout::PATCH_DETAIL_RATIO;
-                    if d < limit {
-                        format!(" and {n} patches (detail {d:.2}, under {limit}: their score stands alone)")
-                    } else {
+                    if tvdenoise::holdout::vertices_must_agree(Some(d)) {
                         format!(" and {n} patches (detail {d:.2}, from {limit}: the vertices' score must agree)")
+                    } else {
+                        format!(" and {n} patches (detail {d:.2}, under {limit}: their score stands alone)")
                     }
                 }
                 None => format!(" and {n} patches"),
