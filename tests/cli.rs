@@ -102,6 +102,9 @@ fn a_coarse_input_is_flagged_where_its_parameters_were_estimated() {
         text.contains("caution: 64 vertices is under 1000"),
         "{text}"
     );
+    // 64 vertices are held out by the check: the caution gives the record of its size band.
+    assert!(text.contains("14 of the 216 such inputs"), "{text}");
+    assert!(!text.contains("cannot test them"), "{text}");
     let v: serde_json::Value = serde_json::from_str(&run(&[], true)).unwrap();
     assert_eq!(v["coarse"], true);
     // Given α and r, nothing was estimated from the few vertices: no caution.
@@ -109,6 +112,29 @@ fn a_coarse_input_is_flagged_where_its_parameters_were_estimated() {
     assert!(!run(&given, false).contains("caution:"));
     let v: serde_json::Value = serde_json::from_str(&run(&given, true)).unwrap();
     assert_eq!(v["coarse"], false);
+    // A torus of 6 × 4 = 24 vertices is under the hold-out check's minimum: the caution says
+    // that nothing tested its α and r.
+    let tiny = tvdenoise::generate::torus(6, 4, 0.4);
+    assert!(tiny.n_vertices() < tvdenoise::holdout::HOLDOUT_MIN_VERTICES);
+    let noisy = add_noise(
+        &tiny,
+        &NoiseOptions {
+            sigma: 0.1,
+            mode: NoiseMode::Normal,
+            fraction: 0.1,
+            seed: 5,
+        },
+    )
+    .unwrap();
+    std::fs::remove_file(&input).unwrap();
+    write_mesh(&input, &noisy, &WriteOptions::default()).unwrap();
+    let text = run(&[], false);
+    assert!(
+        text.contains("caution: 24 vertices is under 1000")
+            && text.contains("under 32 the hold-out check cannot test them")
+            && !text.contains("hold-out check:"),
+        "{text}"
+    );
 }
 
 #[test]

@@ -559,10 +559,26 @@ fn coarse_caution(r: &tvdenoise::DenoiseReport) -> String {
             r.parts.len()
         )
     };
+    // Under the hold-out check's minimum nothing tests the rule's α and r, and on the
+    // generated set such inputs fail four times as often (README "Parameters").
+    let unchecked = r.parts.is_empty()
+        && r.holdout.is_none()
+        && r.n_vertices < tvdenoise::holdout::HOLDOUT_MIN_VERTICES;
+    let record = if unchecked {
+        format!(
+            "and under {} the hold-out check cannot test them: on the project's generated \
+             meshes 13 of the 32 such inputs came out worse than they went in",
+            tvdenoise::holdout::HOLDOUT_MIN_VERTICES
+        )
+    } else {
+        "on the project's generated meshes 14 of the 216 such inputs (32 to 999 vertices) came \
+         out worse than they went in"
+            .to_string()
+    };
     format!(
-        "caution: {what}, too few for the estimated parameters to be sure: on the project's \
-         generated meshes about one in nine such inputs came out worse than it went in \
+        "caution: {what}, too few for the estimated parameters to be sure{}{record} \
          (README \"Parameters\", `params::COARSE_VERTICES`). Compare the output with the input, \
-         or give --alpha and --r (`tvdenoise tune` finds them against a clean mesh)"
+         or give --alpha and --r (`tvdenoise tune` finds them against a clean mesh)",
+        if unchecked { ", " } else { ": " }
     )
 }
