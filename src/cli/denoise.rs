@@ -559,26 +559,29 @@ fn coarse_caution(r: &tvdenoise::DenoiseReport) -> String {
             r.parts.len()
         )
     };
-    // Under the hold-out check's minimum nothing tests the rule's α and r, and on the
-    // generated set such inputs fail four times as often (README "Parameters").
-    let unchecked = r.parts.is_empty()
-        && r.holdout.is_none()
-        && r.n_vertices < tvdenoise::holdout::HOLDOUT_MIN_VERTICES;
-    let record = if unchecked {
+    // The record of the input's size band on the generated set (README "Parameters"): under
+    // the hold-out check's minimum nothing tests the rule's α and r, and such inputs fail
+    // four times as often as the others.
+    let min = tvdenoise::holdout::HOLDOUT_MIN_VERTICES;
+    let record = if !r.parts.is_empty() {
+        ": on the project's generated meshes 27 of the 248 such inputs came out worse than they \
+         went in"
+            .to_string()
+    } else if r.holdout.is_none() && r.n_vertices < min {
         format!(
-            "and under {} the hold-out check cannot test them: on the project's generated \
-             meshes 13 of the 32 such inputs came out worse than they went in",
-            tvdenoise::holdout::HOLDOUT_MIN_VERTICES
+            ", and under {min} the hold-out check cannot test them: on the project's generated \
+             meshes 13 of the 32 such inputs came out worse than they went in"
         )
     } else {
-        "on the project's generated meshes 14 of the 216 such inputs (32 to 999 vertices) came \
-         out worse than they went in"
-            .to_string()
+        format!(
+            ": on the project's generated meshes 14 of the 216 such inputs ({min} to {} vertices) \
+             came out worse than they went in",
+            limit - 1
+        )
     };
     format!(
-        "caution: {what}, too few for the estimated parameters to be sure{}{record} \
-         (README \"Parameters\", `params::COARSE_VERTICES`). Compare the output with the input, \
-         or give --alpha and --r (`tvdenoise tune` finds them against a clean mesh)",
-        if unchecked { ", " } else { ": " }
+        "caution: {what}, too few for the estimated parameters to be sure{record} (README \
+         \"Parameters\", `params::COARSE_VERTICES`). Compare the output with the input, or give \
+         --alpha and --r (`tvdenoise tune` finds them against a clean mesh)"
     )
 }
