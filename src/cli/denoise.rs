@@ -559,9 +559,9 @@ fn coarse_caution(r: &tvdenoise::DenoiseReport) -> String {
             r.parts.len()
         )
     };
-    // The record of the input's size band on the generated set (README "Parameters"): under
-    // the hold-out check's minimum nothing tests the rule's α and r, and such inputs fail
-    // four times as often as the others.
+    // The record of the input's size band on the generated set (README "Evaluation and
+    // benchmark", where the caution is measured): under the hold-out check's minimum nothing
+    // tests the rule's α and r, and such inputs fail four times as often as the others.
     let min = tvdenoise::holdout::HOLDOUT_MIN_VERTICES;
     let record = if !r.parts.is_empty() {
         ": on the project's generated meshes 27 of the 248 such inputs came out worse than they \
@@ -581,7 +581,7 @@ fn coarse_caution(r: &tvdenoise::DenoiseReport) -> String {
     };
     format!(
         "caution: {what}, too few for the estimated parameters to be sure{record} (README \
-         \"Parameters\", `params::COARSE_VERTICES`). Compare the output with the input, or give \
-         --alpha and --r (`tvdenoise tune` finds them against a clean mesh)"
+         \"Evaluation and benchmark\", `params::COARSE_VERTICES`). Compare the output with the \
+         input, or give --alpha and --r (`tvdenoise tune` finds them against a clean mesh)"
     )
 }
