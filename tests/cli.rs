@@ -63,19 +63,19 @@ fn denoises_the_default_input_and_reports_json() {
 fn a_coarse_input_is_flagged_where_its_parameters_were_estimated() {
     use tvdenoise::mesh::io::{write_mesh, WriteOptions};
     use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
-    // A torus of 8 × 8 = 64 vertices under σ = 0.2 along the normals.
-    let clean = tvdenoise::generate::torus(8, 8, 0.4);
-    assert!(clean.n_vertices() < tvdenoise::params::COARSE_VERTICES);
-    let noisy = add_noise(
-        &clean,
-        &NoiseOptions {
-            sigma: 0.2,
+    // A torus of n × m vertices under σ along the normals.
+    let noisy_torus = |n: usize, m: usize, sigma: f64| {
+        let clean = tvdenoise::generate::torus(n, m, 0.4);
+        assert!(clean.n_vertices() < tvdenoise::params::COARSE_VERTICES);
+        let options = NoiseOptions {
+            sigma,
             mode: NoiseMode::Normal,
             fraction: 0.1,
             seed: 5,
-        },
-    )
-    .unwrap();
+        };
+        add_noise(&clean, &options).unwrap()
+    };
+    let noisy = noisy_torus(8, 8, 0.2);
     let input = tmp("coarse_torus.obj");
     let out = tmp("coarse_torus_out.obj");
     for p in [&input, &out] {
@@ -114,18 +114,8 @@ fn a_coarse_input_is_flagged_where_its_parameters_were_estimated() {
     assert_eq!(v["coarse"], false);
     // A torus of 6 × 4 = 24 vertices is under the hold-out check's minimum: the caution says
     // that nothing tested its α and r.
-    let tiny = tvdenoise::generate::torus(6, 4, 0.4);
-    assert!(tiny.n_vertices() < tvdenoise::holdout::HOLDOUT_MIN_VERTICES);
-    let noisy = add_noise(
-        &tiny,
-        &NoiseOptions {
-            sigma: 0.1,
-            mode: NoiseMode::Normal,
-            fraction: 0.1,
-            seed: 5,
-        },
-    )
-    .unwrap();
+    let noisy = noisy_torus(6, 4, 0.1);
+    assert!(noisy.n_vertices() < tvdenoise::holdout::HOLDOUT_MIN_VERTICES);
     std::fs::remove_file(&input).unwrap();
     write_mesh(&input, &noisy, &WriteOptions::default()).unwrap();
     let text = run(&[], false);
