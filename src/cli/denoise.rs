@@ -561,7 +561,7 @@ fn coarse_caution(r: &tvdenoise::DenoiseReport) -> String {
     };
     // The record of the input's size band on the generated set (README "Evaluation and
     // benchmark", where the caution is measured): under the hold-out check's minimum nothing
-    // tests the rule's α and r, and such inputs fail four times as often as the others.
+    // tests the rule's α and r, and such inputs fail six times as often as the others.
     let min = tvdenoise::holdout::HOLDOUT_MIN_VERTICES;
     let record = if !r.parts.is_empty() {
         ": on the project's generated meshes 27 of the 248 such inputs came out worse than they \
