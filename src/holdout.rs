@@ -81,7 +81,11 @@ pub const HOLDOUT_SHARE: usize = 8;
 /// 20 inputs from five meshes outside `../shared/data` (airplane, bone, cow and two bunnies
 /// of 3k–56k faces, σ = 0.1–0.3 along normals and isotropic): the oracle's α was 0.003–1.4×
 /// the rule's, its r from under 0.001× to 2×, and the check took 6 of the 8 other candidates
-/// somewhere.
+/// somewhere. Where a restart of [`crate::denoise::run`] replaced the rule's α and r (a
+/// reading of the first pass's output), the first round scores the rule's own as one more
+/// candidate ([`select`]): a 1.1k-vertex cone under σ = 0.3, 2.98° → 2.13°. Not under
+/// impulsive noise, where the rule's larger α won on the faces' score and two lenses came
+/// out worse (README, "The rule's own α and r as a candidate").
 pub const HOLDOUT_GRID: [(f64, f64); 9] = [
     (1.0, 1.0),
     (0.5, 1.0),
@@ -1188,10 +1192,19 @@ pub fn select(
         let (ba, br) = scored.get(base).map_or((1.0, 1.0), |s| s.factors);
         // The grid around the base; the candidates scored already are scored again against
         // the new base, not run again.
-        let around: Vec<(f64, f64)> = grid.iter().map(|&(fa, fr)| (ba * fa, br * fr)).collect();
         let same = |a: (f64, f64), b: (f64, f64)| {
             ((a.0 / b.0).ln().abs() < 1e-9) && ((a.1 / b.1).ln().abs() < 1e-9)
         };
+        let mut around: Vec<(f64, f64)> = grid.iter().map(|&(fa, fr)| (ba * fa, br * fr)).collect();
+        if round == 0 && mode == Mode::Gaussian {
+            // Where a restart replaced the rule's α and r (the report's `planar_restart`,
+            // `curved_restart`, …: decisions read on the first pass's output), the rule's own
+            // α and r are scored too (README, "The rule's own α and r as a candidate").
+            let own = (problem.estimate.alpha / alpha, problem.estimate.r / r);
+            if own.0.is_finite() && own.1.is_finite() && !around.iter().any(|&f| same(f, own)) {
+                around.push(own);
+            }
+        }
         let fresh: Vec<(f64, f64)> = around
             .iter()
             .copied()

@@ -367,3 +367,48 @@ fn a_coarse_lens_under_impulsive_noise_is_checked_in_folds() {
         "checked {checked:.3}° against the rule's {rule:.3}°"
     );
 }
+
+#[test]
+fn where_a_restart_replaced_the_rules_parameters_the_check_scores_the_rules_own_too() {
+    // A cone of 1.1k vertices under σ = 0.3 along the normals (`generate cone --n 12`, `noise
+    // --sigma 0.3 --seed 11`): the curved restart takes α × 0.3 and a lower r (2.98° after the
+    // check), and the rule's own α and r, scored beside the restart's grid, give 2.13°.
+    let clean = generate::cone(1.0 / 12.0);
+    let input = noisy(&clean, 0.3, NoiseMode::Normal, 1.0, 11);
+    let problem = Problem::new(&input, "cone").expect("prepare");
+    let (own_alpha, own_r) = (problem.estimate.alpha, problem.estimate.r);
+    let checked = denoise(&problem, true);
+    let h = checked.report.holdout.clone().expect("the check ran");
+    assert_eq!(h.mode, Mode::Gaussian);
+    let base = h.candidates[0];
+    assert!(
+        (base.alpha / own_alpha - 1.0).abs() > 0.01,
+        "no restart replaced the rule's α: {h:?}"
+    );
+    let own = h
+        .candidates
+        .iter()
+        .position(|c| {
+            c.round == 0
+                && (c.alpha / own_alpha - 1.0).abs() < 1e-9
+                && (c.r / own_r - 1.0).abs() < 1e-9
+        })
+        .expect("the rule's own α and r among the first round's candidates");
+    assert_ne!(own, 0);
+    // The first round's grid alone, as the check ran before, and the check now.
+    let grid: Vec<_> = h
+        .candidates
+        .iter()
+        .copied()
+        .filter(|c| c.round == 0)
+        .take(own)
+        .collect();
+    let i = tvdenoise::holdout::Selection::choose(&grid, h.held_out);
+    let grid_only = denoise_at(&problem, grid[i].alpha, grid[i].r);
+    let (a, b) = (
+        msae_deg(grid_only, &input, &clean),
+        msae_deg(checked, &input, &clean),
+    );
+    eprintln!("cone, σ = 0.3: the restart's grid {a:.3}°, with the rule's own {b:.3}°");
+    assert!(b < 0.85 * a, "checked {b:.3}° against the grid's {a:.3}°");
+}
