@@ -486,6 +486,76 @@ fn generate_set_writes_a_data_folder_that_eval_scores_and_keeps_it() {
 }
 
 #[test]
+fn generate_set_from_meshes_given_makes_the_noises_of_noise_and_refuses_bad_ones_before_writing() {
+    let dir = tmp("set-from");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    let (cube, sphere) = (dir.join("cube-a.obj"), dir.join("ball_b.off"));
+    for (shape, path) in [("cube", &cube), ("sphere", &sphere)] {
+        let o = bin()
+            .args(["generate", shape, "--n", "4", "-o"])
+            .arg(path)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let set = dir.join("set");
+    let o = bin()
+        .args(["generate-set", "--seed", "7", "--out"])
+        .arg(&set)
+        .arg("--from")
+        .args([&cube, &sphere])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(set.join("noisy").join("manifest.json")).unwrap();
+    let entries: Vec<tvdenoise::report::ManifestEntry> = serde_json::from_str(&text).unwrap();
+    assert_eq!(entries.len(), 16);
+    assert_eq!(entries.iter().filter(|e| e.mesh == "cube-a").count(), 8);
+    assert_eq!(entries.iter().filter(|e| e.mesh == "ball_b").count(), 8);
+    // Each noisy input is the one `tvdenoise noise` makes of the clean mesh given.
+    let e = entries
+        .iter()
+        .find(|e| e.id == "ball_b_impulsive_p0.1_s0.5")
+        .expect("the sphere with 10% moved");
+    let by_noise = dir.join("by-noise.obj");
+    let o = bin()
+        .arg("noise")
+        .arg(&sphere)
+        .args(["--mode", "impulsive", "--fraction", "0.1", "--sigma", "0.5"])
+        .args(["--seed", "7", "-o"])
+        .arg(&by_noise)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(set.join(&e.noisy)).unwrap(),
+        std::fs::read(&by_noise).unwrap()
+    );
+    // A missing mesh, or two of one name, is an error naming it, and nothing is written.
+    let same_stem = dir.join("sub").join("cube-a.ply");
+    std::fs::copy(dir.join("set").join("clean").join("cube-a.obj"), &same_stem).unwrap();
+    let missing = dir.join("missing.obj");
+    for (bad, says) in [
+        (&missing, "missing.obj".to_string()),
+        (&same_stem, "\"cube-a\"".to_string()),
+    ] {
+        let out = dir.join("refused");
+        let o = bin()
+            .args(["generate-set", "--out"])
+            .arg(&out)
+            .arg("--from")
+            .args([&cube, bad])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(&says), "{err}");
+        assert!(!out.exists(), "{err}");
+    }
+}
+
+#[test]
 fn stability_reports_the_runs_at_alpha_and_r_plus_minus_five_percent() {
     let clean = tmp("stab_clean.obj");
     let noisy = tmp("stab_noisy.obj");

@@ -1,13 +1,14 @@
-//! `tvdenoise generate-set --out DIR`: a data folder of the project's own shapes under every
-//! noise of the tables, laid out like `../shared/data` (`clean/`, `noisy/`,
-//! `noisy/manifest.json`), for `tvdenoise eval --data DIR`.
+//! `tvdenoise generate-set --out DIR [--from MESH...]`: a data folder of the project's own
+//! shapes (or of the clean meshes given) under every noise of the tables, laid out like
+//! `../shared/data` (`clean/`, `noisy/`, `noisy/manifest.json`), for `tvdenoise eval --data
+//! DIR`: the defaults judged on meshes of one's own, with `tune` as their oracle.
 
 use clap::ValueEnum;
-use std::path::PathBuf;
-use tvdenoise::mesh::io::{write_mesh, write_text, WriteOptions};
+use std::path::{Path, PathBuf};
+use tvdenoise::mesh::io::{read_mesh, write_mesh, write_text, WriteOptions};
 use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
 use tvdenoise::report::{manifest_path, ManifestEntry};
-use tvdenoise::{Error, Result};
+use tvdenoise::{Error, Mesh, Result};
 
 use super::generate::{shape_mesh, Shape, BUMPS, BUMP_HEIGHT, TUBE};
 
@@ -17,8 +18,12 @@ pub struct Args {
     #[arg(long)]
     pub out: PathBuf,
     /// The sizes of every shape, as `generate --n` (comma-separated).
-    #[arg(long, value_delimiter = ',', default_values_t = [3, 6, 12, 24])]
+    #[arg(long, value_delimiter = ',', default_values_t = [3, 6, 12, 24], conflicts_with = "from")]
     pub n: Vec<usize>,
+    /// Clean meshes (.obj, .off, .ply) to use instead of the generated shapes, each named by
+    /// its file stem (`clean/STEM.obj`, `noisy/STEM_normal_s0.1.obj`, …).
+    #[arg(long, num_args = 1..)]
+    pub from: Vec<PathBuf>,
     /// Seed of every input's noise.
     #[arg(long, default_value_t = 11)]
     pub seed: u64,
@@ -57,13 +62,64 @@ fn noise_id(
     }
 }
 
-pub fn run(args: Args) -> Result<()> {
+/// The clean meshes of the set, each with its name: the files given (read, and their names
+/// checked, before anything is written), or every generated shape at every size.
+fn clean_meshes(args: &Args) -> Result<Vec<(String, Mesh)>> {
+    if !args.from.is_empty() {
+        let mut out: Vec<(String, Mesh)> = Vec::with_capacity(args.from.len());
+        for path in &args.from {
+            let name = mesh_name(path)?;
+            if out.iter().any(|(n, _)| *n == name) {
+                return Err(Error::param(
+                    "from",
+                    format!("two meshes are named {name:?} (by their file stems): rename one"),
+                ));
+            }
+            out.push((name, read_mesh(path)?));
+        }
+        return Ok(out);
+    }
     if args.n.is_empty() || args.n.contains(&0) {
         return Err(Error::param(
             "n",
             "give sizes of at least 1, e.g. --n 3,6,12",
         ));
     }
+    let mut out = Vec::new();
+    for &shape in Shape::value_variants() {
+        let name = shape
+            .to_possible_value()
+            .map_or_else(|| format!("{shape:?}"), |v| v.get_name().to_string());
+        for &n in &args.n {
+            out.push((
+                format!("{name}_{n}"),
+                shape_mesh(shape, n, BUMP_HEIGHT, BUMPS, TUBE)?,
+            ));
+        }
+    }
+    Ok(out)
+}
+
+/// A mesh's name in the set: its file stem, of letters, digits, `-` and `_` only (it becomes
+/// part of every file name and id of the set).
+fn mesh_name(path: &Path) -> Result<String> {
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+    let ok = !stem.is_empty()
+        && stem
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+    if ok {
+        Ok(stem.to_string())
+    } else {
+        Err(Error::invalid_mesh(
+            path.display().to_string(),
+            "its file name must be letters, digits, '-' and '_' before the extension (it names the set's files)",
+        ))
+    }
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let meshes = clean_meshes(&args)?;
     let manifest = manifest_path(&args.out);
     if manifest.exists() && !args.force {
         return Err(Error::io(
@@ -84,49 +140,49 @@ pub fn run(args: Args) -> Result<()> {
         ..Default::default()
     };
     let mut entries = Vec::new();
-    for &shape in Shape::value_variants() {
-        let name = shape
-            .to_possible_value()
-            .map_or_else(|| format!("{shape:?}"), |v| v.get_name().to_string());
-        for &n in &args.n {
-            let clean = shape_mesh(shape, n, BUMP_HEIGHT, BUMPS, TUBE)?;
-            let mesh = format!("{name}_{n}");
-            let clean_rel = format!("clean/{mesh}.obj");
-            write_mesh(&args.out.join(&clean_rel), &clean, &write)?;
-            for (sigma, mode, fraction) in NOISES {
-                let (mode_name, id) = noise_id(&mesh, sigma, mode, fraction);
-                let noise = NoiseOptions {
-                    sigma,
-                    mode,
-                    fraction: fraction.unwrap_or(1.0),
-                    seed: args.seed,
-                };
-                let noisy = add_noise(&clean, &noise)?;
-                let noisy_rel = format!("noisy/{id}.obj");
-                write_mesh(&args.out.join(&noisy_rel), &noisy, &write)?;
-                entries.push(ManifestEntry {
-                    id,
-                    mesh: mesh.clone(),
-                    clean: clean_rel.clone(),
-                    noisy: noisy_rel,
-                    mode: mode_name.to_string(),
-                    sigma,
-                    fraction,
-                    seed: Some(args.seed),
-                });
-            }
+    for (mesh, clean) in &meshes {
+        let clean_rel = format!("clean/{mesh}.obj");
+        write_mesh(&args.out.join(&clean_rel), clean, &write)?;
+        for (sigma, mode, fraction) in NOISES {
+            let (mode_name, id) = noise_id(mesh, sigma, mode, fraction);
+            let noise = NoiseOptions {
+                sigma,
+                mode,
+                fraction: fraction.unwrap_or(1.0),
+                seed: args.seed,
+            };
+            let noisy = add_noise(clean, &noise)?;
+            let noisy_rel = format!("noisy/{id}.obj");
+            write_mesh(&args.out.join(&noisy_rel), &noisy, &write)?;
+            entries.push(ManifestEntry {
+                id,
+                mesh: mesh.clone(),
+                clean: clean_rel.clone(),
+                noisy: noisy_rel,
+                mode: mode_name.to_string(),
+                sigma,
+                fraction,
+                seed: Some(args.seed),
+            });
         }
     }
     let json = serde_json::to_string_pretty(&entries)
         .map_err(|e| Error::io(&manifest, std::io::Error::other(e)))?;
     // The manifest last, atomically: a folder without one was not finished.
     write_text(&manifest, &json, args.force)?;
+    let made_of = if args.from.is_empty() {
+        format!(
+            "{} shapes at --n {:?}",
+            Shape::value_variants().len(),
+            args.n
+        )
+    } else {
+        format!("{} meshes given", meshes.len())
+    };
     println!(
-        "{}: {} noisy inputs of {} shapes at --n {:?} (seed {}); score them with `tvdenoise eval --data {} --no-images`",
+        "{}: {} noisy inputs of {made_of} (seed {}); score them with `tvdenoise eval --data {} --no-images`",
         args.out.display(),
         entries.len(),
-        Shape::value_variants().len(),
-        args.n,
         args.seed,
         args.out.display()
     );

@@ -32,8 +32,8 @@ enum Command {
     Denoise(denoise::Args),
     /// Write one of the project's generated test shapes.
     Generate(generate::Args),
-    /// Write a data folder of the generated shapes under every noise of the tables (clean/,
-    /// noisy/, noisy/manifest.json), for `eval --data`.
+    /// Write a data folder of the generated shapes (or of the clean meshes given, --from) under
+    /// every noise of the tables (clean/, noisy/, noisy/manifest.json), for `eval --data`.
     GenerateSet(generate_set::Args),
     /// Move a mesh's vertices along its surface: irregular triangles, same planes and creases.
     Jitter(jitter::Args),
