@@ -507,6 +507,12 @@ pub struct DenoiseReport {
     /// over the vertices taken for unmoved that is at those spikes
     /// ([`crate::params::MissedSpikes::change`]).
     pub missed_change: Option<f64>,
+    /// Where the input read plain under Gaussian noise on a smooth shape: the first output's
+    /// [`crate::params::detail_displacement`] and the noise's own at that scale (the target of
+    /// [`DenoiseReport::displacements`] times [`crate::params::white_noise_detail_share`]);
+    /// over [`crate::params::PLAIN_DISPLACEMENT_MAX`] × the latter the detailed restart is
+    /// tried.
+    pub detail_reading: Option<[f64; 2]>,
     /// Where the detailed restart was tried: the displacement of the output it started from,
     /// of the restarted one, and the target, as in [`DenoiseReport::displacements`].
     pub detail_displacements: Option<[f64; 3]>,
@@ -920,7 +926,20 @@ fn run_rule(
             // of a detailed surface. (The output checked is the first pass's: a kept plain
             // restart is within the bound by its own check.)
             if e.flatness < 0.5 && e.plainness > 0.0 && !e.impulsive {
-                let (d, target) = displacement_and_target(problem, &positions);
+                let (_, whole_target) = displacement_and_target(problem, &positions);
+                // Read at the scale of a few edges: the noise's low-frequency part, left in
+                // any output, is not detail lost. The noise's own part at that scale is the
+                // share of white noise the averaging leaves on this mesh.
+                let target =
+                    whole_target * crate::params::white_noise_detail_share(&problem.topology);
+                let d = crate::params::detail_displacement(
+                    &problem.topology,
+                    &problem.faces,
+                    &problem.positions,
+                    &positions,
+                    e.mean_edge_length,
+                );
+                report.detail_reading = Some([d, target]);
                 if d > crate::params::PLAIN_DISPLACEMENT_MAX * target {
                     let shape = crate::params::ShapeClass {
                         plainness: 0.0,

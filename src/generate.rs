@@ -89,6 +89,41 @@ pub fn sphere(n: usize) -> Mesh {
     m
 }
 
+/// A unit sphere as a latitude-longitude ("UV") mesh: `2n` vertices around each of `n − 1`
+/// rings between two poles, each quad of the grid split into two triangles and a fan at each
+/// pole; outward oriented. The sphere most modelling tools make: its triangles are long and
+/// thin near the poles, unlike [`sphere`]'s near-uniform ones.
+pub fn uv_sphere(n: usize) -> Mesh {
+    use std::f64::consts::PI;
+    let (around, rings) = (2 * n.max(2), n.max(2) - 1);
+    let mut positions = vec![[0.0, 0.0, 1.0]];
+    for i in 1..=rings {
+        let phi = PI * i as f64 / (rings + 1) as f64;
+        for j in 0..around {
+            let theta = 2.0 * PI * j as f64 / around as f64;
+            positions.push([phi.sin() * theta.cos(), phi.sin() * theta.sin(), phi.cos()]);
+        }
+    }
+    positions.push([0.0, 0.0, -1.0]);
+    let south = (positions.len() - 1) as u32;
+    let at = |i: usize, j: usize| (1 + i * around + j % around) as u32;
+    let mut faces = Vec::with_capacity(2 * around * rings);
+    for j in 0..around {
+        faces.push([0, at(0, j), at(0, j + 1)]);
+    }
+    for i in 0..rings - 1 {
+        for j in 0..around {
+            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+            faces.push([a, b, c]);
+            faces.push([a, c, d]);
+        }
+    }
+    for j in 0..around {
+        faces.push([south, at(rings - 1, j + 1), at(rings - 1, j)]);
+    }
+    Mesh::new(positions, faces)
+}
+
 /// A smooth shape with detail: the unit [`sphere`] with its radius modulated by
 /// `1 + h (sin f x sin f y sin f z + ½ sin(2.3 f y + 1) cos(1.7 f z))`, bumps about `π / f`
 /// wide and `h` high. Stands for organic, scanned-like surfaces whose detail must survive.

@@ -1553,6 +1553,91 @@ pub fn normal_displacement(
     *d.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1 / mean_edge_length
 }
 
+/// Rounds of averaging (each vertex ½ itself, ½ the mean of its neighbours) that take the
+/// smooth part out of an output's displacement in [`detail_displacement`].
+pub const DETAIL_SMOOTHING_ROUNDS: usize = 8;
+
+/// Seed of the white noise behind [`white_noise_detail_share`].
+const WHITE_NOISE_SEED: u64 = 0x5eed_de7a;
+
+/// The median size of `values` less their average over the neighbourhood
+/// ([`DETAIL_SMOOTHING_ROUNDS`] rounds, each vertex ½ itself and ½ the mean of its neighbours
+/// with values); `None` where no vertex has a value.
+fn high_pass_median(topo: &crate::topology::Topology, values: &[Option<f64>]) -> Option<f64> {
+    let n = values.len();
+    let mut smooth: Vec<f64> = values.iter().map(|x| x.unwrap_or(0.0)).collect();
+    let (mut sum, mut count) = (vec![0.0; n], vec![0u32; n]);
+    for _ in 0..DETAIL_SMOOTHING_ROUNDS {
+        sum.iter_mut().for_each(|x| *x = 0.0);
+        count.iter_mut().for_each(|c| *c = 0);
+        for &[a, b] in &topo.edges {
+            let (a, b) = (a as usize, b as usize);
+            if values[a].is_some() && values[b].is_some() {
+                sum[a] += smooth[b];
+                sum[b] += smooth[a];
+                count[a] += 1;
+                count[b] += 1;
+            }
+        }
+        for ((x, &t), &c) in smooth.iter_mut().zip(&sum).zip(&count) {
+            if c > 0 {
+                *x = 0.5 * *x + 0.5 * t / f64::from(c);
+            }
+        }
+    }
+    let mut d: Vec<f64> = values
+        .iter()
+        .zip(&smooth)
+        .filter_map(|(x, m)| x.map(|x| (x - m).abs()))
+        .collect();
+    if d.is_empty() {
+        return None;
+    }
+    let mid = d.len() / 2;
+    Some(*d.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1)
+}
+
+/// The part of an output's displacement from the input at the scale of a few edges: each
+/// vertex's signed displacement along the normal ([`signed_normal_displacements`], over h̄)
+/// less its average over the neighbourhood, the median of its size. What the detailed restart
+/// reads (README, "Parameters"): detail lost to the smoothing (bumps a few edges wide) is in
+/// this part, and so is the noise the output took away, which is white; a smooth wave of the
+/// output against the input is not (the noise's own low-frequency part, which no denoiser
+/// takes away). The whole displacement ([`normal_displacement`]) read that part as lost detail
+/// on plain UV spheres, at 1.1–1.35× the noise's.
+pub fn detail_displacement(
+    topo: &crate::topology::Topology,
+    faces: &[[u32; 3]],
+    input: &[V3],
+    output: &[V3],
+    mean_edge_length: f64,
+) -> f64 {
+    if mean_edge_length.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return 0.0;
+    }
+    let s = signed_normal_displacements(topo, faces, input, output, mean_edge_length);
+    high_pass_median(topo, &s).unwrap_or(0.0)
+}
+
+/// The share of white noise that [`detail_displacement`]'s averaging leaves on this mesh's
+/// connectivity: the high-passed median size of seeded standard normal values over their own
+/// median size (0.94–0.96 on generated spheres and tori, a UV sphere and a 28k-vertex bunny).
+/// The noise's own displacement at the scale of a few edges is this times the whole one.
+pub fn white_noise_detail_share(topo: &crate::topology::Topology) -> f64 {
+    let mut rng = crate::noise::Rng::new(WHITE_NOISE_SEED);
+    let w: Vec<Option<f64>> = (0..topo.n_vertices).map(|_| Some(rng.gaussian())).collect();
+    let mut whole: Vec<f64> = w.iter().flatten().map(|x| x.abs()).collect();
+    if whole.is_empty() {
+        return 1.0;
+    }
+    let mid = whole.len() / 2;
+    let median = *whole.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1;
+    match high_pass_median(topo, &w) {
+        Some(h) if median > 0.0 => h / median,
+        _ => 1.0,
+    }
+}
+
 /// Each vertex's `(q_v − p_v) · n_v / h̄` (see [`normal_displacement`]), `None` where the
 /// output's faces around it have no normal.
 pub fn signed_normal_displacements(

@@ -247,6 +247,41 @@ fn volume(m: &Mesh) -> f64 {
 }
 
 #[test]
+fn the_uv_sphere_is_a_closed_outward_latitude_longitude_grid_on_the_unit_sphere() {
+    let n = 12;
+    let mesh = generate::uv_sphere(n);
+    let (t, g) = geometry(&mesh);
+    // 2n around each of n − 1 rings, and the two poles; 4n(n − 1) faces.
+    assert_eq!(mesh.n_vertices(), 2 * n * (n - 1) + 2);
+    assert_eq!(mesh.n_faces(), 4 * n * (n - 1));
+    assert_eq!(t.n_boundary_edges, 0);
+    assert_eq!(t.n_nonmanifold_edges, 0);
+    assert_eq!(t.n_inconsistent_edges, 0);
+    assert_eq!(
+        mesh.n_vertices() as i64 - t.edges.len() as i64 + mesh.n_faces() as i64,
+        2
+    );
+    for p in &mesh.positions {
+        let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        assert!((r - 1.0).abs() < 1e-12, "{p:?}");
+    }
+    for (f, nrm) in mesh.faces.iter().zip(&g.normals) {
+        let c = f.iter().fold([0.0; 3], |a, &v| {
+            let q = mesh.positions[v as usize];
+            [a[0] + q[0], a[1] + q[1], a[2] + q[2]]
+        });
+        assert!(
+            c[0] * nrm[0] + c[1] * nrm[1] + c[2] * nrm[2] > 0.0,
+            "inward face {f:?}"
+        );
+    }
+    // A unit sphere's volume, from below (the inscribed polyhedron).
+    let v = volume(&mesh);
+    let ball = 4.0 / 3.0 * std::f64::consts::PI;
+    assert!(v < ball && v > 0.9 * ball, "{v}");
+}
+
+#[test]
 fn the_surfaces_of_revolution_are_closed_outward_and_well_shaped() {
     use std::f64::consts::PI;
     // Lens: two caps of a sphere of radius 1.5, each of height 1.5 − √1.25.

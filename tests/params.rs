@@ -372,11 +372,12 @@ fn a_surface_read_as_plain_that_loses_its_detail_is_restarted_detailed() {
         "{:?}",
         default.report.detail_displacements
     );
-    let [d_plain, d_detailed, target] = default.report.detail_displacements.expect("tried");
+    let [_, d_detailed, target] = default.report.detail_displacements.expect("tried");
+    let [reading, read_target] = default.report.detail_reading.expect("read");
     assert!(
-        d_plain > params::PLAIN_DISPLACEMENT_MAX * target
+        reading > params::PLAIN_DISPLACEMENT_MAX * read_target
             && d_detailed <= params::PLAIN_DISPLACEMENT_MAX * target,
-        "{d_plain} {d_detailed} {target}"
+        "{reading} {read_target} {d_detailed} {target}"
     );
     // The input's (plain) parameters, given: no restart, and the bumps are gone.
     let given = run_at(&problem, problem.estimate.alpha, problem.estimate.r);
@@ -403,6 +404,87 @@ fn a_surface_read_as_plain_that_loses_its_detail_is_restarted_detailed() {
     assert!(problem.estimate.plainness > 0.99);
     let default = run_default(&problem);
     assert!(!default.report.detail_restart, "{:?}", default.report);
+}
+
+#[test]
+fn the_detail_displacement_keeps_white_noise_and_drops_a_smooth_wave() {
+    // On a generated sphere, an "output" that is the input moved along the normals by white
+    // noise reads, at the scale of a few edges, the white-noise share of that noise's median;
+    // one moved by a smooth wave of the same size reads little of it.
+    let mesh = generate::sphere(16);
+    let topo = tvdenoise::topology::Topology::new(mesh.n_vertices(), &mesh.faces);
+    let h = tvdenoise::noise::mean_edge_length(&mesh).expect("edges");
+    let share = params::white_noise_detail_share(&topo);
+    assert!(share > 0.85 && share < 1.0, "{share}");
+    let moved = |amount: &dyn Fn(usize, &[f64; 3]) -> f64| -> Vec<[f64; 3]> {
+        mesh.positions
+            .iter()
+            .enumerate()
+            .map(|(v, p)| {
+                let a = amount(v, p) * h;
+                [p[0] * (1.0 + a), p[1] * (1.0 + a), p[2] * (1.0 + a)]
+            })
+            .collect()
+    };
+    let white = add_noise(
+        &mesh,
+        &NoiseOptions {
+            sigma: 0.2,
+            mode: NoiseMode::Normal,
+            fraction: 0.1,
+            seed: 9,
+        },
+    )
+    .expect("noise");
+    let wave = moved(&|_, p| 0.2 * (2.0 * p[2]).sin());
+    let read = |out: &[[f64; 3]]| {
+        let whole = params::normal_displacement(&topo, &mesh.faces, &mesh.positions, out, h);
+        let part = params::detail_displacement(&topo, &mesh.faces, &mesh.positions, out, h);
+        (whole, part)
+    };
+    let (whole, part) = read(&white.positions);
+    assert!(
+        (part / whole / share - 1.0).abs() < 0.1,
+        "white: {part} of {whole}, share {share}"
+    );
+    let (whole, part) = read(&wave);
+    assert!(part < 0.1 * whole, "wave: {part} of {whole}");
+}
+
+#[test]
+fn a_plain_uv_sphere_whose_output_keeps_the_noises_smooth_part_is_not_restarted_detailed() {
+    // A latitude-longitude sphere (1.7k vertices, thin triangles at the poles) under σ = 0.3:
+    // its plain output moves the surface 1.19× as far as the noise did, as a whole, since no
+    // output can take away the noise's low-frequency part. At the scale of a few edges it
+    // moves it as far as the noise's own part there: nothing of the shape was lost, and the
+    // detailed α and r, which the restart would run, leave it much noisier.
+    let clean = generate::uv_sphere(30);
+    let input = noisy(&clean, 0.3, NoiseMode::Normal, 3);
+    let problem = Problem::new(&input, "uv sphere").expect("problem");
+    let e = problem.estimate;
+    assert!(e.plainness > 0.99 && e.flatness < 0.5, "{e:?}");
+    let default = run_default(&problem);
+    let [reading, target] = default.report.detail_reading.expect("read");
+    assert!(
+        reading <= params::PLAIN_DISPLACEMENT_MAX * target,
+        "{reading} vs {target}"
+    );
+    assert!(!default.report.detail_restart);
+    let detailed = params::default_parameters(
+        e.x,
+        params::ShapeClass {
+            plainness: 0.0,
+            ..e.shape()
+        },
+    );
+    let given = run_at(&problem, detailed.0, detailed.1);
+    let err = |d| msae_deg(d, &input, &clean);
+    let (plain, detailed) = (err(default), err(given));
+    let noisy_err = msae_deg_of(&input, &clean);
+    eprintln!(
+        "uv sphere σ = 0.3: input {noisy_err:.3}°, plain {plain:.3}°, detailed {detailed:.3}°"
+    );
+    assert!(plain < 0.8 * detailed, "{plain:.3}° vs {detailed:.3}°");
 }
 
 #[test]

@@ -405,9 +405,11 @@ fn print_summary(s: &Summary) {
     if let (Some(exact), Some(_), false) = (r.exact_kept, r.impulse_kept, r.exact_alone) {
         println!("exact planes: {exact} of the kept vertices stand on two neighbouring faces of one exact plane");
     }
-    if let Some([plain, detailed, target]) = r.detail_displacements {
+    if let (Some([_, detailed, target]), Some([reading, own])) =
+        (r.detail_displacements, r.detail_reading)
+    {
         println!(
-            "detail lost: read plain, but the output moved the surface by {plain:.3} against the noise's {target:.3} (edge lengths; over {}x), so the first pass was run again with a detailed surface's alpha and r: it moved it by {detailed:.3}, and the {} output is kept",
+            "detail lost: read plain, but the output moved the surface at the scale of a few edges by {reading:.3} against the noise's own {own:.3} there (edge lengths; over {}x), so the first pass was run again with a detailed surface's alpha and r: it moved it by {detailed:.3} in all (the noise {target:.3}), and the {} output is kept",
             tvdenoise::params::PLAIN_DISPLACEMENT_MAX,
             if r.detail_restart { "detailed" } else { "plain" }
         );

@@ -6,7 +6,7 @@ use tvdenoise::generate;
 use tvdenoise::mesh::io::{check_output, write_mesh, WriteOptions};
 use tvdenoise::Result;
 
-#[derive(Clone, Copy, Debug, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Shape {
     /// A 2 × 1 × 0.6 block with sharp creases, a shallow step and a smooth bulge.
     CadPart,
@@ -16,6 +16,10 @@ pub enum Shape {
     Block,
     /// A unit sphere.
     Sphere,
+    /// A unit sphere as modelling tools make it, a latitude-longitude grid (2n vertices
+    /// around n − 1 rings, and two poles): thin triangles near the poles. Not in
+    /// `generate-set`, whose shapes are the tables'; give it there with --from.
+    UvSphere,
     /// A unit sphere with bumps (--bump-height, --bumps): smooth, with detail.
     BumpySphere,
     /// The front half (z ≥ 0) of the bumpy sphere, open along its rim: a surface that faces
@@ -54,7 +58,7 @@ pub struct Args {
     #[arg(short, long)]
     pub output: PathBuf,
     /// Grid cells per unit length (cube/sphere: per side; torus: around the tube; cone, lens,
-    /// bullet, shaft: edges per unit length).
+    /// bullet, shaft: edges per unit length; uv-sphere: 2n around, n − 1 rings).
     #[arg(long, default_value_t = 24)]
     pub n: usize,
     /// Instead of --n, aim for about this many faces.
@@ -107,6 +111,7 @@ pub fn shape_mesh(
         Shape::Cube => generate::cube(n),
         Shape::Block => generate::block(n),
         Shape::Sphere => generate::sphere(n),
+        Shape::UvSphere => generate::uv_sphere(n),
         Shape::BumpySphere | Shape::Scan => {
             let height_ok = bump_height.is_finite() && bump_height.abs() < 0.5;
             let bumps_ok = bumps.is_finite() && bumps > 0.0;
@@ -161,6 +166,8 @@ pub fn run(args: Args) -> Result<()> {
             let trial = revolved(args.shape, 24).map_or(1, |m| m.n_faces()).max(1);
             ((24.0 * (f as f64 / trial as f64).sqrt()).round() as usize).max(2)
         }
+        // 2n around, n − 1 rings: 4n(n − 1) faces.
+        (Shape::UvSphere, Some(f)) => ((f as f64 / 4.0).sqrt().round() as usize).max(2),
         // Half of the sphere's 12 n² faces.
         (Shape::Scan, Some(f)) => ((f as f64 / 6.0).sqrt().round() as usize).max(1),
         (_, Some(f)) => ((f as f64 / 12.0).sqrt().round() as usize).max(1),

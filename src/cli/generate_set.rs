@@ -86,7 +86,7 @@ fn clean_meshes(args: &Args) -> Result<Vec<(String, Mesh)>> {
         ));
     }
     let mut out = Vec::new();
-    for &shape in Shape::value_variants() {
+    for shape in generate_set_shapes() {
         let name = shape
             .to_possible_value()
             .map_or_else(|| format!("{shape:?}"), |v| v.get_name().to_string());
@@ -171,11 +171,7 @@ pub fn run(args: Args) -> Result<()> {
     // The manifest last, atomically: a folder without one was not finished.
     write_text(&manifest, &json, args.force)?;
     let made_of = if args.from.is_empty() {
-        format!(
-            "{} shapes at --n {:?}",
-            Shape::value_variants().len(),
-            args.n
-        )
+        format!("{} shapes at --n {:?}", generate_set_shapes().len(), args.n)
     } else {
         format!("{} meshes given", meshes.len())
     };
@@ -187,4 +183,14 @@ pub fn run(args: Args) -> Result<()> {
         args.out.display()
     );
     Ok(())
+}
+
+/// The shapes of the set: every shape of `generate` but the UV sphere, which came after the
+/// set's figures were measured (README); `--from` takes it.
+fn generate_set_shapes() -> Vec<Shape> {
+    Shape::value_variants()
+        .iter()
+        .copied()
+        .filter(|&s| s != Shape::UvSphere)
+        .collect()
 }
