@@ -1562,8 +1562,8 @@ const WHITE_NOISE_SEED: u64 = 0x5eed_de7a;
 
 /// The median size of `values` less their average over the neighbourhood
 /// ([`DETAIL_SMOOTHING_ROUNDS`] rounds, each vertex ½ itself and ½ the mean of its neighbours
-/// with values); `None` where no vertex has a value.
-fn high_pass_median(topo: &crate::topology::Topology, values: &[Option<f64>]) -> Option<f64> {
+/// with values); 0 where no vertex has a value.
+fn high_pass_median(topo: &crate::topology::Topology, values: &[Option<f64>]) -> f64 {
     let n = values.len();
     let mut smooth: Vec<f64> = values.iter().map(|x| x.unwrap_or(0.0)).collect();
     let (mut sum, mut count) = (vec![0.0; n], vec![0u32; n]);
@@ -1585,16 +1585,12 @@ fn high_pass_median(topo: &crate::topology::Topology, values: &[Option<f64>]) ->
             }
         }
     }
-    let mut d: Vec<f64> = values
+    let high: Vec<Option<f64>> = values
         .iter()
         .zip(&smooth)
-        .filter_map(|(x, m)| x.map(|x| (x - m).abs()))
+        .map(|(x, m)| x.map(|x| (x - m).abs()))
         .collect();
-    if d.is_empty() {
-        return None;
-    }
-    let mid = d.len() / 2;
-    Some(*d.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1)
+    median_of(&high)
 }
 
 /// The part of an output's displacement from the input at the scale of a few edges: each
@@ -1616,7 +1612,7 @@ pub fn detail_displacement(
         return 0.0;
     }
     let s = signed_normal_displacements(topo, faces, input, output, mean_edge_length);
-    high_pass_median(topo, &s).unwrap_or(0.0)
+    high_pass_median(topo, &s)
 }
 
 /// The share of white noise that [`detail_displacement`]'s averaging leaves on this mesh's
@@ -1626,15 +1622,12 @@ pub fn detail_displacement(
 pub fn white_noise_detail_share(topo: &crate::topology::Topology) -> f64 {
     let mut rng = crate::noise::Rng::new(WHITE_NOISE_SEED);
     let w: Vec<Option<f64>> = (0..topo.n_vertices).map(|_| Some(rng.gaussian())).collect();
-    let mut whole: Vec<f64> = w.iter().flatten().map(|x| x.abs()).collect();
-    if whole.is_empty() {
-        return 1.0;
-    }
-    let mid = whole.len() / 2;
-    let median = *whole.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1;
-    match high_pass_median(topo, &w) {
-        Some(h) if median > 0.0 => h / median,
-        _ => 1.0,
+    let whole: Vec<Option<f64>> = w.iter().map(|x| x.map(f64::abs)).collect();
+    let median = median_of(&whole);
+    if median > 0.0 {
+        high_pass_median(topo, &w) / median
+    } else {
+        1.0
     }
 }
 
