@@ -416,27 +416,16 @@ fn the_detail_displacement_keeps_white_noise_and_drops_a_smooth_wave() {
     let h = tvdenoise::noise::mean_edge_length(&mesh).expect("edges");
     let share = params::white_noise_detail_share(&topo);
     assert!(share > 0.85 && share < 1.0, "{share}");
-    let moved = |amount: &dyn Fn(usize, &[f64; 3]) -> f64| -> Vec<[f64; 3]> {
-        mesh.positions
-            .iter()
-            .enumerate()
-            .map(|(v, p)| {
-                let a = amount(v, p) * h;
-                [p[0] * (1.0 + a), p[1] * (1.0 + a), p[2] * (1.0 + a)]
-            })
-            .collect()
-    };
-    let white = add_noise(
-        &mesh,
-        &NoiseOptions {
-            sigma: 0.2,
-            mode: NoiseMode::Normal,
-            fraction: 0.1,
-            seed: 9,
-        },
-    )
-    .expect("noise");
-    let wave = moved(&|_, p| 0.2 * (2.0 * p[2]).sin());
+    let white = noisy(&mesh, 0.2, NoiseMode::Normal, 9);
+    // The unit sphere's radius moved by 0.2 (2z) mean edge lengths.
+    let wave: Vec<[f64; 3]> = mesh
+        .positions
+        .iter()
+        .map(|p| {
+            let a = 1.0 + 0.2 * (2.0 * p[2]).sin() * h;
+            [p[0] * a, p[1] * a, p[2] * a]
+        })
+        .collect();
     let read = |out: &[[f64; 3]]| {
         let whole = params::normal_displacement(&topo, &mesh.faces, &mesh.positions, out, h);
         let part = params::detail_displacement(&topo, &mesh.faces, &mesh.positions, out, h);
