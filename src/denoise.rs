@@ -574,6 +574,11 @@ pub struct DenoiseReport {
     /// it took another candidate than the rule's, α and r above are that candidate's and the
     /// counts and times are of its run.
     pub holdout: Option<crate::holdout::Selection>,
+    /// Where the hold-out check took another candidate than the rule's, the report of the
+    /// rule's own run: its α and r, and the decisions read on its outputs (the restarts of
+    /// README "Parameters", `detail_reading`, kept vertices), which the rerun at the
+    /// candidate's α and r, given as if by the user, does not make. `None` otherwise.
+    pub rule: Option<Box<DenoiseReport>>,
 }
 
 impl DenoiseReport {
@@ -697,7 +702,7 @@ pub fn run(
             return Ok(rule);
         }
     };
-    drop(rule);
+    out.report.rule = Some(Box::new(rule.report));
     out.report.alpha_estimated = true;
     out.report.r_estimated = true;
     out.report.coarse = out.report.reads_coarse();

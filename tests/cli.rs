@@ -128,6 +128,61 @@ fn a_coarse_input_is_flagged_where_its_parameters_were_estimated() {
 }
 
 #[test]
+fn where_the_hold_out_check_takes_another_candidate_the_rules_own_run_is_reported_too() {
+    use tvdenoise::mesh::io::{write_mesh, WriteOptions};
+    use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
+    // A 300-face sphere under σ = 0.2 along the normals: the check takes half the rule's α
+    // (`tests/holdout.rs`), and the output is the rerun's at that α and r.
+    let options = NoiseOptions {
+        sigma: 0.2,
+        mode: NoiseMode::Normal,
+        fraction: 1.0,
+        seed: 11,
+    };
+    let noisy = add_noise(&tvdenoise::generate::sphere(5), &options).unwrap();
+    let input = tmp("rule_report_sphere.obj");
+    let out = tmp("rule_report_sphere_out.obj");
+    for p in [&input, &out] {
+        let _ = std::fs::remove_file(p);
+    }
+    write_mesh(&input, &noisy, &WriteOptions::default()).unwrap();
+    let run = |json: bool| {
+        let mut c = bin();
+        c.arg("denoise")
+            .arg(&input)
+            .arg("-o")
+            .arg(&out)
+            .arg("--force");
+        if json {
+            c.arg("--json");
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let v: serde_json::Value = serde_json::from_str(&run(true)).unwrap();
+    let h = &v["holdout"];
+    let chosen = h["chosen"].as_u64().expect("the check ran") as usize;
+    assert_ne!(chosen, 0, "{h}");
+    assert_eq!(h["refused"], false, "{h}");
+    // The final α and r are the candidate's; the rule's own run is reported beside them.
+    assert_eq!(v["alpha"], h["candidates"][chosen]["alpha"]);
+    let rule = &v["rule"];
+    assert_eq!(rule["alpha"], h["candidates"][0]["alpha"], "{rule}");
+    assert_eq!(rule["r"], h["candidates"][0]["r"], "{rule}");
+    assert!(
+        rule["rule"].is_null() && rule["holdout"].is_null(),
+        "{rule}"
+    );
+    let text = run(false);
+    let alpha = rule["alpha"].as_f64().unwrap();
+    assert!(
+        text.contains(&format!("the rule's own run: alpha = {alpha:.4}")),
+        "{text}"
+    );
+}
+
+#[test]
 fn errors_name_the_file_exit_non_zero_and_write_nothing() {
     let out = tmp("never.obj");
     let _ = std::fs::remove_file(&out);

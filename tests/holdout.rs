@@ -70,6 +70,8 @@ fn on_fandisk_the_check_keeps_the_rules_output_bit_for_bit() {
         }
         let rule = denoise(&problem, false);
         assert!(rule.report.holdout.is_none());
+        // The rule's output stays, so there is no report of it beside the final one.
+        assert!(checked.report.rule.is_none(), "{file}");
         assert_eq!(checked.positions, rule.positions, "{file}");
     }
 }
@@ -395,6 +397,19 @@ fn where_a_restart_replaced_the_rules_parameters_the_check_scores_the_rules_own_
         })
         .expect("the rule's own α and r among the first round's candidates");
     assert_ne!(own, 0);
+    // The check took another candidate: the final report is its rerun's, which makes no
+    // restart (its α and r are given), and the rule's own report stands beside it with the
+    // restart that replaced its α and r.
+    assert_ne!(h.chosen, 0, "{h:?}");
+    assert!(!checked.report.curved_restart);
+    let rule = checked
+        .report
+        .rule
+        .as_deref()
+        .expect("the rule's own report");
+    assert!(rule.curved_restart, "{rule:?}");
+    assert_eq!((rule.alpha, rule.r), (base.alpha, base.r));
+    assert!(rule.holdout.is_none() && rule.rule.is_none());
     // The first round's grid alone, as the check ran before, and the check now.
     let grid: Vec<_> = h
         .candidates

@@ -304,123 +304,24 @@ fn print_summary(s: &Summary) {
             e.height_noise.1
         );
     }
-    if let Some(c) = r.curved_share {
-        println!(
-            "planes: {:.1}% of the first pass's output is off its dominant planes (crease bands left out){}",
-            100.0 * c,
-            if r.planar_restart {
-                format!(
-                    ": a shape of planes, so the first pass was run again with the alpha and r above, eps = {:.1e} and {} passes",
-                    r.eps, r.output_passes
-                )
-            } else if r.curved_restart && r.smooth_with_planes {
-                ": read as smooth but with planes (a curved CAD shape), so the first pass was run again with the curved parameters of the CAD alpha above".to_string()
-            } else if r.smooth_with_planes {
-                ": read as smooth but with planes; the curved CAD parameters were tried and not kept (they moved the surface further than the noise did)".to_string()
-            } else if r.curved_restart {
-                format!(
-                    ": mostly curved (a mean jump of {:.4} per edge off the creases), so the first pass was run again with the heavier smoothing above{}",
-                    r.curved_jump.unwrap_or(0.0),
-                    if r.curved_retry {
-                        " (a second time at a lower r: the first try cut the side into facets)"
-                    } else {
-                        ""
-                    }
-                )
-            } else if let Some([first, restarted]) = r.crease_edges {
-                format!(
-                    ": mostly curved, but the heavier smoothing was not kept: it cut the side into facets or moved the surface further than the noise did (edges over {:.0} deg: {first} on the first output, {restarted} on the smoothed one{})",
-                    tvdenoise::params::CREASE_BAND_DEG,
-                    if r.curved_retry { ", second try" } else { "" }
-                )
-            } else if let Some(read) = r
-                .plane_read_share
-                .filter(|&a| a < tvdenoise::params::PLANE_READ_SHARE_FULL)
-            {
-                format!(
-                    ": no reading, only {:.1}% of it lies off the crease bands (a mesh this coarse meets its neighbours at over {:.0} deg nearly everywhere), too little to read planes or curves from, so nothing was run again",
-                    100.0 * read,
-                    tvdenoise::params::CREASE_BAND_DEG
-                )
-            } else if c < tvdenoise::params::PLANAR_SHARE_CURVED
-                && r.plane_rms_deg.is_some_and(|d| d > tvdenoise::params::PLANE_RMS_FLAT_DEG)
-            {
-                format!(
-                    ": its planes' normals stray {:.2} deg (RMS) from their directions, so they are bands of a gently curved surface and no planar restart was made",
-                    r.plane_rms_deg.unwrap_or(0.0)
-                )
-            } else {
-                String::new()
-            }
-        );
+    for line in decisions(r) {
+        println!("{line}");
     }
-    if let Some(d) = r.surface_detail {
-        let tried = match r.displacements {
-            Some([detail, plain, target]) => format!(
-                "; run again plain: it moved the surface by {plain:.3} against {detail:.3} as read and the noise's {target:.3} (edge lengths), so the {} output is kept",
-                if r.plain_restart { "plain" } else { "first" }
-            ),
-            None => String::new(),
-        };
+    if let Some(rule) = &r.rule {
+        let lines = decisions(rule);
         println!(
-            "detail: {d:.3e} on the first pass's output (plain below {:.0e}){tried}",
-            tvdenoise::params::DETAIL_PLAIN
-        );
-    }
-    match (r.impulse_kept, r.missed_spikes) {
-        (Some(kept), _) if r.exact_alone => println!(
-            "exact planes: {kept} of {} vertices stand on two neighbouring faces of one exact plane, so the noise did not move them: they keep their input positions and the others are fitted to them",
-            r.n_vertices
-        ),
-        (Some(kept), None) => println!(
-            "impulsive noise on a surface with detail ({:.3e} on the output): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them{}",
-            r.impulse_detail.unwrap_or(0.0),
-            r.n_vertices,
-            if r.impulse_restart {
-                ", and the first pass was run again at the larger r above"
-            } else {
+            "the rule's own run: alpha = {:.4}, r = {:.4}{}",
+            rule.alpha,
+            rule.r,
+            if lines.is_empty() {
                 ""
+            } else {
+                ", where it read:"
             }
-        ),
-        (kept, Some(missed)) => {
-            let spikes = r.estimate.map_or(0.0, |e| e.spike_share);
-            match kept {
-                Some(kept) => println!(
-                    "single vertices stand off the surface ({:.2}% spikes): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, under {}%)",
-                    100.0 * spikes,
-                    r.n_vertices,
-                    100.0 * missed,
-                    100.0 * tvdenoise::params::MISSED_SPIKE_SHARE
-                ),
-                None => println!(
-                    "single vertices stand off the surface ({:.2}% spikes), but the output put back {:.2}% of those taken for unmoved alone (over {}%): more were moved, and every vertex keeps its output position",
-                    100.0 * spikes,
-                    100.0 * missed,
-                    100.0 * tvdenoise::params::MISSED_SPIKE_SHARE
-                ),
-            }
+        );
+        for line in lines {
+            println!("  {line}");
         }
-        (None, None) => {}
-    }
-    if let (Some(exact), Some(_), false) = (r.exact_kept, r.impulse_kept, r.exact_alone) {
-        println!("exact planes: {exact} of the kept vertices stand on two neighbouring faces of one exact plane");
-    }
-    if let (Some([_, detailed, target]), Some([reading, own])) =
-        (r.detail_displacements, r.detail_reading)
-    {
-        println!(
-            "detail lost: read plain, but the output moved the surface at the scale of a few edges by {reading:.3} against the noise's own {own:.3} there (edge lengths; over {}x), so the first pass was run again with a detailed surface's alpha and r: it moved it by {detailed:.3} in all (the noise {target:.3}), and the {} output is kept",
-            tvdenoise::params::PLAIN_DISPLACEMENT_MAX,
-            if r.detail_restart { "detailed" } else { "plain" }
-        );
-    }
-    if let (true, Some(e)) = (r.tangential_noise, &r.estimate) {
-        println!(
-            "noise: largely tangential (mean jump / height noise {:.2} >= {}), so {} passes",
-            e.tangential_ratio(),
-            tvdenoise::params::TANGENTIAL_NOISE_RATIO,
-            r.output_passes
-        );
     }
     if let Some(h) = &r.holdout {
         let rule = h.candidates[0];
@@ -586,4 +487,130 @@ fn coarse_caution(r: &tvdenoise::DenoiseReport) -> String {
          \"Evaluation and benchmark\", `params::COARSE_VERTICES`). Compare the output with the \
          input, or give --alpha and --r (`tvdenoise tune` finds them against a clean mesh)"
     )
+}
+
+/// The summary's lines of the decisions read on a run's outputs (restarts, kept vertices,
+/// the noise's kind), for the final run and, where the hold-out check took another α and r,
+/// the rule's own ([`tvdenoise::DenoiseReport::rule`]).
+fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
+    let mut out = Vec::new();
+    if let Some(c) = r.curved_share {
+        out.push(format!(
+            "planes: {:.1}% of the first pass's output is off its dominant planes (crease bands left out){}",
+            100.0 * c,
+            if r.planar_restart {
+                format!(
+                    ": a shape of planes, so the first pass was run again with the alpha and r above, eps = {:.1e} and {} passes",
+                    r.eps, r.output_passes
+                )
+            } else if r.curved_restart && r.smooth_with_planes {
+                ": read as smooth but with planes (a curved CAD shape), so the first pass was run again with the curved parameters of the CAD alpha above".to_string()
+            } else if r.smooth_with_planes {
+                ": read as smooth but with planes; the curved CAD parameters were tried and not kept (they moved the surface further than the noise did)".to_string()
+            } else if r.curved_restart {
+                format!(
+                    ": mostly curved (a mean jump of {:.4} per edge off the creases), so the first pass was run again with the heavier smoothing above{}",
+                    r.curved_jump.unwrap_or(0.0),
+                    if r.curved_retry {
+                        " (a second time at a lower r: the first try cut the side into facets)"
+                    } else {
+                        ""
+                    }
+                )
+            } else if let Some([first, restarted]) = r.crease_edges {
+                format!(
+                    ": mostly curved, but the heavier smoothing was not kept: it cut the side into facets or moved the surface further than the noise did (edges over {:.0} deg: {first} on the first output, {restarted} on the smoothed one{})",
+                    tvdenoise::params::CREASE_BAND_DEG,
+                    if r.curved_retry { ", second try" } else { "" }
+                )
+            } else if let Some(read) = r
+                .plane_read_share
+                .filter(|&a| a < tvdenoise::params::PLANE_READ_SHARE_FULL)
+            {
+                format!(
+                    ": no reading, only {:.1}% of it lies off the crease bands (a mesh this coarse meets its neighbours at over {:.0} deg nearly everywhere), too little to read planes or curves from, so nothing was run again",
+                    100.0 * read,
+                    tvdenoise::params::CREASE_BAND_DEG
+                )
+            } else if c < tvdenoise::params::PLANAR_SHARE_CURVED
+                && r.plane_rms_deg.is_some_and(|d| d > tvdenoise::params::PLANE_RMS_FLAT_DEG)
+            {
+                format!(
+                    ": its planes' normals stray {:.2} deg (RMS) from their directions, so they are bands of a gently curved surface and no planar restart was made",
+                    r.plane_rms_deg.unwrap_or(0.0)
+                )
+            } else {
+                String::new()
+            }
+        ));
+    }
+    if let Some(d) = r.surface_detail {
+        let tried = match r.displacements {
+            Some([detail, plain, target]) => format!(
+                "; run again plain: it moved the surface by {plain:.3} against {detail:.3} as read and the noise's {target:.3} (edge lengths), so the {} output is kept",
+                if r.plain_restart { "plain" } else { "first" }
+            ),
+            None => String::new(),
+        };
+        out.push(format!(
+            "detail: {d:.3e} on the first pass's output (plain below {:.0e}){tried}",
+            tvdenoise::params::DETAIL_PLAIN
+        ));
+    }
+    match (r.impulse_kept, r.missed_spikes) {
+        (Some(kept), _) if r.exact_alone => out.push(format!(
+            "exact planes: {kept} of {} vertices stand on two neighbouring faces of one exact plane, so the noise did not move them: they keep their input positions and the others are fitted to them",
+            r.n_vertices
+        )),
+        (Some(kept), None) => out.push(format!(
+            "impulsive noise on a surface with detail ({:.3e} on the output): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them{}",
+            r.impulse_detail.unwrap_or(0.0),
+            r.n_vertices,
+            if r.impulse_restart {
+                ", and the first pass was run again at the larger r above"
+            } else {
+                ""
+            }
+        )),
+        (kept, Some(missed)) => {
+            let spikes = r.estimate.map_or(0.0, |e| e.spike_share);
+            match kept {
+                Some(kept) => out.push(format!(
+                    "single vertices stand off the surface ({:.2}% spikes): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, under {}%)",
+                    100.0 * spikes,
+                    r.n_vertices,
+                    100.0 * missed,
+                    100.0 * tvdenoise::params::MISSED_SPIKE_SHARE
+                )),
+                None => out.push(format!(
+                    "single vertices stand off the surface ({:.2}% spikes), but the output put back {:.2}% of those taken for unmoved alone (over {}%): more were moved, and every vertex keeps its output position",
+                    100.0 * spikes,
+                    100.0 * missed,
+                    100.0 * tvdenoise::params::MISSED_SPIKE_SHARE
+                )),
+            }
+        }
+        (None, None) => {}
+    }
+    if let (Some(exact), Some(_), false) = (r.exact_kept, r.impulse_kept, r.exact_alone) {
+        out.push(format!("exact planes: {exact} of the kept vertices stand on two neighbouring faces of one exact plane"));
+    }
+    if let (Some([_, detailed, target]), Some([reading, own])) =
+        (r.detail_displacements, r.detail_reading)
+    {
+        out.push(format!(
+            "detail lost: read plain, but the output moved the surface at the scale of a few edges by {reading:.3} against the noise's own {own:.3} there (edge lengths; over {}x), so the first pass was run again with a detailed surface's alpha and r: it moved it by {detailed:.3} in all (the noise {target:.3}), and the {} output is kept",
+            tvdenoise::params::PLAIN_DISPLACEMENT_MAX,
+            if r.detail_restart { "detailed" } else { "plain" }
+        ));
+    }
+    if let (true, Some(e)) = (r.tangential_noise, &r.estimate) {
+        out.push(format!(
+            "noise: largely tangential (mean jump / height noise {:.2} >= {}), so {} passes",
+            e.tangential_ratio(),
+            tvdenoise::params::TANGENTIAL_NOISE_RATIO,
+            r.output_passes
+        ));
+    }
+    out
 }
