@@ -576,11 +576,11 @@ fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
             let spikes = r.estimate.map_or(0.0, |e| e.spike_share);
             match kept {
                 Some(kept) => out.push(format!(
-                    "single vertices stand off the surface ({:.2}% spikes): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, under {}%)",
+                    "single vertices stand off the surface ({:.2}% spikes): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, {})",
                     100.0 * spikes,
                     r.n_vertices,
                     100.0 * missed,
-                    100.0 * tvdenoise::params::MISSED_SPIKE_SHARE
+                    missed_reading(missed, r.missed_change)
                 )),
                 None => out.push(format!(
                     "single vertices stand off the surface ({:.2}% spikes), but the output put back {:.2}% of those taken for unmoved alone (over {}%): more were moved, and every vertex keeps its output position",
@@ -613,4 +613,22 @@ fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
         ));
     }
     out
+}
+
+/// Why the vertices taken for unmoved were kept though the output put some back alone
+/// ([`tvdenoise::params::MissedSpikes::keep`]): few of them, or, between
+/// [`tvdenoise::params::MISSED_SPIKE_SHARE`] and [`tvdenoise::params::MISSED_SPIKE_SHARE_MAX`],
+/// little of the output's change to them at those spikes.
+fn missed_reading(missed: f64, change: Option<f64>) -> String {
+    use tvdenoise::params::{MISSED_CHANGE_MAX, MISSED_SPIKE_SHARE, MISSED_SPIKE_SHARE_MAX};
+    match change {
+        Some(c) if missed >= MISSED_SPIKE_SHARE => format!(
+            "over {}% but under {}%, and only {:.1}% of the output's change to them at those (under {}%): it mostly moved vertices it should have left",
+            100.0 * MISSED_SPIKE_SHARE,
+            100.0 * MISSED_SPIKE_SHARE_MAX,
+            100.0 * c,
+            100.0 * MISSED_CHANGE_MAX
+        ),
+        _ => format!("under {}%", 100.0 * MISSED_SPIKE_SHARE),
+    }
 }
