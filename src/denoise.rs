@@ -281,6 +281,7 @@ impl Problem {
             &smooth,
         );
         let (height_noise, height_tail) = crate::params::height_noise_and_tail(&offsets);
+        let offset_kurtosis = crate::params::offset_kurtosis(&offsets);
         let residual = crate::params::detrended(&topology, &mesh.faces, &offsets);
         let (spike_count, spike_share) = crate::params::spike_count_and_share(
             &crate::params::spikes(&topology, &mesh.faces, &residual),
@@ -299,6 +300,7 @@ impl Problem {
                 curvature_jump: geometric.map(|g| g.1),
                 height_noise,
                 height_tail,
+                offset_kurtosis,
                 spike_count,
                 spike_share,
                 fitted_height_noise: crate::params::fitted_height_noise(

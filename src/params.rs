@@ -134,12 +134,15 @@ pub struct Estimate {
     /// [`height_noise_and_tail`]'s tail ratio of the input (80th percentile of the umbrella
     /// offsets over their median).
     pub height_tail: f64,
+    /// [`offset_kurtosis`] of the input ([`SPIKY_KURTOSIS`]).
+    pub offset_kurtosis: f64,
     /// The share of the input's vertices that stand alone off the surface ([`spikes`] of its
     /// umbrella offsets).
     pub spike_share: f64,
     /// [`Estimate::spike_share`] over [`spiky_share`] (0.8%, 0.37% on a fine mesh), with at
     /// least [`SPIKY_MIN_COUNT`] spikes: single vertices stand off the surface, as impulsive
-    /// noise leaves them.
+    /// noise leaves them. Or, on a smooth shape read neither so nor impulsive, an
+    /// [`Estimate::offset_kurtosis`] over [`SPIKY_KURTOSIS`].
     pub spiky: bool,
     /// True when `mean_jump / median_jump` says the noise is impulsive (few large jumps).
     pub impulsive: bool,
@@ -270,8 +273,8 @@ pub const SPIKY_SHARE_FINE: f64 = 0.0037;
 /// the default's readings of the noise and the shape (the normal spread's histogram, the
 /// height-noise medians, the spike share, the hold-out check's held-out vertices) rest on too
 /// few vertices to be sure. Measured on the 384 inputs of `tvdenoise generate-set` (seed 11):
-/// of the 248 under 1,000 vertices (14–866), 27 came out worse than their input (20 of the 96
-/// under 100 vertices); of the 136 from 1,025 to 9,086 vertices none did, nor did any of the
+/// of the 248 under 1,000 vertices (14–866), 25 came out worse than their input (20 of the 96
+/// under 100 vertices; 27 before the offsets' kurtosis read two of them spiky, [`SPIKY_KURTOSIS`]); of the 136 from 1,025 to 9,086 vertices none did, nor did any of the
 /// 21 of `../shared/data` or the 40 made from the five meshes outside (1.9k–28k vertices).
 /// Detail near the sampling limit is another matter, which no vertex count marks: bumpy
 /// spheres with bumps under four edges wide, under low noise, came out worse than their input
@@ -732,6 +735,8 @@ pub struct InputStatistics {
     pub height_noise: (f64, f64),
     /// [`height_noise_and_tail`]'s tail ratio of the input.
     pub height_tail: f64,
+    /// [`offset_kurtosis`] of the input's umbrella offsets.
+    pub offset_kurtosis: f64,
     /// [`spike_count_and_share`] of the input's umbrella offsets.
     pub spike_count: usize,
     pub spike_share: f64,
@@ -776,6 +781,7 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
             && stats.height_tail > IMPULSIVE_TAIL_RATIO;
     let spiky =
         stats.spike_share > spiky_share(stats.n_vertices) && stats.spike_count >= SPIKY_MIN_COUNT;
+    let spiky = spiky || !impulsive && flatness < 0.5 && stats.offset_kurtosis > SPIKY_KURTOSIS;
     // Under Gaussian noise α reads the detrended offsets too: where the surface turns faster
     // than a quadric over the two-ring follows, they still read the noise. (Not under impulsive
     // noise, whose median vertex did not move: there the ring median takes the bend and the
@@ -826,6 +832,7 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         fitted_height_noise: stats.fitted_height_noise,
         detrended_height_noise: stats.detrended_height_noise,
         height_tail: stats.height_tail,
+        offset_kurtosis: stats.offset_kurtosis,
         spike_share: stats.spike_share,
         spiky,
         impulsive,
@@ -910,6 +917,45 @@ pub fn height_noise_and_tail(offsets: &[Option<f64>]) -> ((f64, f64), f64) {
     let ratio = if median > 0.0 { tail / median } else { 0.0 };
     ((median, rms), ratio)
 }
+
+/// The kurtosis of the signed umbrella offsets ([`umbrella_offsets`]): their fourth central
+/// moment over their variance squared (3 for Gaussian offsets; 0 where they do not vary).
+/// A few impulses among many unmoved vertices make a heavy tail that the median and the root
+/// mean square of [`height_noise`] hardly see where the surface's own detail is at the
+/// impulses' scale ([`SPIKY_KURTOSIS`]).
+pub fn offset_kurtosis(offsets: &[Option<f64>]) -> f64 {
+    let values: Vec<f64> = offsets.iter().flatten().copied().collect();
+    if values.len() < 2 {
+        return 0.0;
+    }
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let (m2, m4) = values.iter().fold((0.0, 0.0), |(a, b), v| {
+        let d = (v - mean) * (v - mean);
+        (a + d, b + d * d)
+    });
+    let (m2, m4) = (m2 / n, m4 / n);
+    if m2 > 0.0 {
+        m4 / (m2 * m2)
+    } else {
+        0.0
+    }
+}
+
+/// Sparse impulsive noise on a smooth shape with detail at the impulses' scale: an input that
+/// reads neither impulsive nor spiky by its spike share reads [`Estimate::spiky`] where its
+/// [`offset_kurtosis`] is over this, on a smooth shape (flatness under ½), and its unmoved
+/// vertices may be kept. Measured on the inputs made from smooth shapes (those of
+/// `../shared/data` and the generated, bumpy, pyvista, UV and outside sets: 250): under
+/// Gaussian noise (156, σ = 0.05 to 0.3, along the normals and isotropic) 2.9–4.43; under
+/// impulsive noise with 5–10% moved 5.74 and up (49), with 20–30% moved 3.95 and up. The
+/// threshold sits near the gap's geometric middle. Of the impulsive inputs only two read
+/// neither impulsive nor spiky before, and read spiky now: a 457-vertex scan with 5% moved
+/// (5.74; 11.24° → 2.29°, its input 3.40°) and an 866-vertex bumpy sphere with 5% moved
+/// (7.96; 11.12° → 2.04°, from 3.86°): their detail at the edges' scale hid the impulses from
+/// the spike share and the height readings. CAD shapes are left out: their creases make a
+/// tail of their own (Gaussian noise on them read up to 8.3).
+pub const SPIKY_KURTOSIS: f64 = 5.0;
 
 /// A spike is a vertex whose detrended offset is over this many times every neighbour's
 /// ([`spikes`]).

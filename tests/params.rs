@@ -1852,3 +1852,72 @@ fn where_the_spikes_are_read_the_vertices_the_planes_prove_unmoved_are_kept_too(
     eprintln!("part, 5% moved: input {before:.3}°, output {after:.3}° ({more} more kept)");
     assert!(after < 0.15 * before, "{before:.3}° -> {after:.3}°");
 }
+
+#[test]
+fn the_offsets_kurtosis_is_three_for_gaussian_offsets_and_heavy_for_sparse_impulses() {
+    // Box-Muller over a xorshift generator: Gaussian samples with no crate beside.
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut uniform = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    let gaussian: Vec<Option<f64>> = (0..20_000)
+        .map(|_| {
+            let (u, v) = (uniform(), uniform());
+            Some((-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos())
+        })
+        .collect();
+    let k = params::offset_kurtosis(&gaussian);
+    assert!((k - 3.0).abs() < 0.15, "{k}");
+    // 5% of them ten times larger: the tail a few impulses make.
+    let sparse: Vec<Option<f64>> = gaussian
+        .iter()
+        .enumerate()
+        .map(|(i, g)| g.map(|g| if i % 20 == 0 { 10.0 * g } else { g }))
+        .collect();
+    assert!(params::offset_kurtosis(&sparse) > 3.0 * params::SPIKY_KURTOSIS);
+    // Two values alike: 1; none varying, or none at all: 0. Missing offsets are left out.
+    assert!((params::offset_kurtosis(&[Some(1.0), Some(-1.0), None]) - 1.0).abs() < 1e-12);
+    assert_eq!(params::offset_kurtosis(&[Some(2.0); 4]), 0.0);
+    assert_eq!(params::offset_kurtosis(&[None, None]), 0.0);
+}
+
+#[test]
+fn sparse_impulses_hidden_in_a_scans_detail_read_spiky_by_the_kurtosis_and_come_out_better_than_the_input(
+) {
+    // `generate-set`'s 457-vertex scan (`generate scan --n 12`: bumps 0.03 high, frequency 12)
+    // with 5% of its vertices moved by σ = 0.5, seed 11. Its detail at the edges' scale hides
+    // the impulses from the spike share and the height readings; read as Gaussian noise it came
+    // out at 11.24° from an input at 3.40°.
+    let clean = generate::scan(12, 0.03, 12.0);
+    let input = impulsive(&clean, 0.05, 11);
+    let problem = Problem::new(&input, "scan").expect("prepare");
+    let e = problem.estimate;
+    assert!(!e.impulsive, "{e:?}");
+    assert!(
+        e.spike_share <= params::spiky_share(input.n_vertices()),
+        "{e:?}"
+    );
+    assert!(e.offset_kurtosis > params::SPIKY_KURTOSIS, "{e:?}");
+    assert!(e.spiky, "{e:?}");
+    // The same scan under Gaussian noise reads near 3, and not spiky.
+    let gaussian =
+        Problem::new(&noisy(&clean, 0.1, NoiseMode::Normal, 11), "scan").expect("prepare");
+    assert!(
+        gaussian.estimate.offset_kurtosis < params::SPIKY_KURTOSIS,
+        "{:?}",
+        gaussian.estimate
+    );
+    assert!(!gaussian.estimate.spiky);
+    let out =
+        tvdenoise::denoise::run(&problem, &Default::default(), None, &mut |_| {}).expect("denoise");
+    assert!(out.report.impulse_kept.is_some(), "{:?}", out.report);
+    let (before, after) = (msae_deg_of(&input, &clean), msae_deg(out, &input, &clean));
+    eprintln!("scan with 5% moved: input {before:.2}°, output {after:.2}°");
+    assert!(
+        after < 0.8 * before,
+        "{after:.2}° against the input's {before:.2}°"
+    );
+}

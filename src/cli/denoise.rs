@@ -467,7 +467,7 @@ fn coarse_caution(r: &tvdenoise::DenoiseReport) -> String {
     // tests the rule's α and r, and such inputs fail six times as often as the others.
     let min = tvdenoise::holdout::HOLDOUT_MIN_VERTICES;
     let record = if !r.parts.is_empty() {
-        ": on the project's generated meshes 27 of the 248 such inputs came out worse than they \
+        ": on the project's generated meshes 25 of the 248 such inputs came out worse than they \
          went in"
             .to_string()
     } else if r.holdout.is_none() && r.n_vertices < min {
@@ -477,7 +477,7 @@ fn coarse_caution(r: &tvdenoise::DenoiseReport) -> String {
         )
     } else {
         format!(
-            ": on the project's generated meshes 14 of the 216 such inputs ({min} to {} vertices) \
+            ": on the project's generated meshes 12 of the 216 such inputs ({min} to {} vertices) \
              came out worse than they went in",
             limit - 1
         )
@@ -574,16 +574,30 @@ fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
         )),
         (kept, Some(missed)) => {
             let spikes = r.estimate.map_or(0.0, |e| e.spike_share);
+            // Read spiky by the offsets' kurtosis, not by the share.
+            let by_kurtosis = r.estimate.and_then(|e| {
+                let few = e.spike_share * (r.n_vertices as f64)
+                    < tvdenoise::params::SPIKY_MIN_COUNT as f64 - 0.5;
+                (e.spike_share <= tvdenoise::params::spiky_share(r.n_vertices) || few)
+                    .then(|| {
+                        format!(
+                            ", and the offsets' kurtosis {:.2} over {}",
+                            e.offset_kurtosis,
+                            tvdenoise::params::SPIKY_KURTOSIS
+                        )
+                    })
+            });
+            let by_kurtosis = by_kurtosis.unwrap_or_default();
             match kept {
                 Some(kept) => out.push(format!(
-                    "single vertices stand off the surface ({:.2}% spikes): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, {})",
+                    "single vertices stand off the surface ({:.2}% spikes{by_kurtosis}): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, {})",
                     100.0 * spikes,
                     r.n_vertices,
                     100.0 * missed,
                     missed_reading(missed, r.missed_change)
                 )),
                 None => out.push(format!(
-                    "single vertices stand off the surface ({:.2}% spikes), but the output put back {:.2}% of those taken for unmoved alone (over {}%): more were moved, and every vertex keeps its output position",
+                    "single vertices stand off the surface ({:.2}% spikes{by_kurtosis}), but the output put back {:.2}% of those taken for unmoved alone (over {}%): more were moved, and every vertex keeps its output position",
                     100.0 * spikes,
                     100.0 * missed,
                     100.0 * tvdenoise::params::MISSED_SPIKE_SHARE
