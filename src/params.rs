@@ -144,6 +144,9 @@ pub struct Estimate {
     /// noise leaves them. Or, on a smooth shape read neither so nor impulsive, an
     /// [`Estimate::offset_kurtosis`] over [`SPIKY_KURTOSIS`].
     pub spiky: bool,
+    /// Whether [`Estimate::spiky`] was read by the kurtosis, the spike share not over its
+    /// bound.
+    pub spiky_by_kurtosis: bool,
     /// True when `mean_jump / median_jump` says the noise is impulsive (few large jumps).
     pub impulsive: bool,
     /// Mean length of the jump edges (normalised frame).
@@ -274,7 +277,8 @@ pub const SPIKY_SHARE_FINE: f64 = 0.0037;
 /// height-noise medians, the spike share, the hold-out check's held-out vertices) rest on too
 /// few vertices to be sure. Measured on the 384 inputs of `tvdenoise generate-set` (seed 11):
 /// of the 248 under 1,000 vertices (14–866), 25 came out worse than their input (20 of the 96
-/// under 100 vertices; 27 before the offsets' kurtosis read two of them spiky, [`SPIKY_KURTOSIS`]); of the 136 from 1,025 to 9,086 vertices none did, nor did any of the
+/// under 100 vertices; 27 before the offsets' kurtosis read two of them spiky,
+/// [`SPIKY_KURTOSIS`]); of the 136 from 1,025 to 9,086 vertices none did, nor did any of the
 /// 21 of `../shared/data` or the 40 made from the five meshes outside (1.9k–28k vertices).
 /// Detail near the sampling limit is another matter, which no vertex count marks: bumpy
 /// spheres with bumps under four edges wide, under low noise, came out worse than their input
@@ -779,9 +783,11 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         || flatness >= 0.5
             && stats.n_vertices >= IMPULSIVE_TAIL_MIN_VERTICES
             && stats.height_tail > IMPULSIVE_TAIL_RATIO;
-    let spiky =
+    let spiky_by_share =
         stats.spike_share > spiky_share(stats.n_vertices) && stats.spike_count >= SPIKY_MIN_COUNT;
-    let spiky = spiky || !impulsive && flatness < 0.5 && stats.offset_kurtosis > SPIKY_KURTOSIS;
+    let spiky_by_kurtosis =
+        !spiky_by_share && !impulsive && flatness < 0.5 && stats.offset_kurtosis > SPIKY_KURTOSIS;
+    let spiky = spiky_by_share || spiky_by_kurtosis;
     // Under Gaussian noise α reads the detrended offsets too: where the surface turns faster
     // than a quadric over the two-ring follows, they still read the noise. (Not under impulsive
     // noise, whose median vertex did not move: there the ring median takes the bend and the
@@ -835,6 +841,7 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         offset_kurtosis: stats.offset_kurtosis,
         spike_share: stats.spike_share,
         spiky,
+        spiky_by_kurtosis,
         impulsive,
         mean_edge_length: shape.mean_edge_length,
         alpha,
@@ -924,13 +931,16 @@ pub fn height_noise_and_tail(offsets: &[Option<f64>]) -> ((f64, f64), f64) {
 /// mean square of [`height_noise`] hardly see where the surface's own detail is at the
 /// impulses' scale ([`SPIKY_KURTOSIS`]).
 pub fn offset_kurtosis(offsets: &[Option<f64>]) -> f64 {
-    let values: Vec<f64> = offsets.iter().flatten().copied().collect();
-    if values.len() < 2 {
+    let (count, sum) = offsets
+        .iter()
+        .flatten()
+        .fold((0usize, 0.0), |(c, s), v| (c + 1, s + v));
+    if count < 2 {
         return 0.0;
     }
-    let n = values.len() as f64;
-    let mean = values.iter().sum::<f64>() / n;
-    let (m2, m4) = values.iter().fold((0.0, 0.0), |(a, b), v| {
+    let n = count as f64;
+    let mean = sum / n;
+    let (m2, m4) = offsets.iter().flatten().fold((0.0, 0.0), |(a, b), v| {
         let d = (v - mean) * (v - mean);
         (a + d, b + d * d)
     });

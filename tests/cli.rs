@@ -7,6 +7,21 @@ fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_tvdenoise"))
 }
 
+/// `denoise INPUT -o OUT --force EXTRA…`, which must succeed: its stdout.
+fn denoise_stdout(input: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> String {
+    let o = bin()
+        .arg("denoise")
+        .arg(input)
+        .arg("-o")
+        .arg(out)
+        .arg("--force")
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("tvdenoise-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -83,19 +98,8 @@ fn a_coarse_input_is_flagged_where_its_parameters_were_estimated() {
     }
     write_mesh(&input, &noisy, &WriteOptions::default()).unwrap();
     let run = |extra: &[&str], json: bool| {
-        let mut c = bin();
-        c.arg("denoise")
-            .arg(&input)
-            .arg("-o")
-            .arg(&out)
-            .arg("--force");
-        c.args(extra);
-        if json {
-            c.arg("--json");
-        }
-        let o = c.output().unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        String::from_utf8_lossy(&o.stdout).into_owned()
+        let json: &[&str] = if json { &["--json"] } else { &[] };
+        denoise_stdout(&input, &out, &[extra, json].concat())
     };
     let text = run(&[], false);
     assert!(
@@ -146,20 +150,7 @@ fn where_the_hold_out_check_takes_another_candidate_the_rules_own_run_is_reporte
         let _ = std::fs::remove_file(p);
     }
     write_mesh(&input, &noisy, &WriteOptions::default()).unwrap();
-    let run = |json: bool| {
-        let mut c = bin();
-        c.arg("denoise")
-            .arg(&input)
-            .arg("-o")
-            .arg(&out)
-            .arg("--force");
-        if json {
-            c.arg("--json");
-        }
-        let o = c.output().unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        String::from_utf8_lossy(&o.stdout).into_owned()
-    };
+    let run = |json: bool| denoise_stdout(&input, &out, if json { &["--json"] } else { &[] });
     let v: serde_json::Value = serde_json::from_str(&run(true)).unwrap();
     let h = &v["holdout"];
     let chosen = h["chosen"].as_u64().expect("the check ran") as usize;

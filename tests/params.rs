@@ -1901,7 +1901,7 @@ fn sparse_impulses_hidden_in_a_scans_detail_read_spiky_by_the_kurtosis_and_come_
         "{e:?}"
     );
     assert!(e.offset_kurtosis > params::SPIKY_KURTOSIS, "{e:?}");
-    assert!(e.spiky, "{e:?}");
+    assert!(e.spiky && e.spiky_by_kurtosis, "{e:?}");
     // The same scan under Gaussian noise reads near 3, and not spiky.
     let gaussian =
         Problem::new(&noisy(&clean, 0.1, NoiseMode::Normal, 11), "scan").expect("prepare");

@@ -575,19 +575,14 @@ fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
         (kept, Some(missed)) => {
             let spikes = r.estimate.map_or(0.0, |e| e.spike_share);
             // Read spiky by the offsets' kurtosis, not by the share.
-            let by_kurtosis = r.estimate.and_then(|e| {
-                let few = e.spike_share * (r.n_vertices as f64)
-                    < tvdenoise::params::SPIKY_MIN_COUNT as f64 - 0.5;
-                (e.spike_share <= tvdenoise::params::spiky_share(r.n_vertices) || few)
-                    .then(|| {
-                        format!(
-                            ", and the offsets' kurtosis {:.2} over {}",
-                            e.offset_kurtosis,
-                            tvdenoise::params::SPIKY_KURTOSIS
-                        )
-                    })
-            });
-            let by_kurtosis = by_kurtosis.unwrap_or_default();
+            let by_kurtosis = match r.estimate {
+                Some(e) if e.spiky_by_kurtosis => format!(
+                    ", and the offsets' kurtosis {:.2} over {}",
+                    e.offset_kurtosis,
+                    tvdenoise::params::SPIKY_KURTOSIS
+                ),
+                _ => String::new(),
+            };
             match kept {
                 Some(kept) => out.push(format!(
                     "single vertices stand off the surface ({:.2}% spikes{by_kurtosis}): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, {})",
