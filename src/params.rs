@@ -964,7 +964,10 @@ pub fn offset_kurtosis(offsets: &[Option<f64>]) -> f64 {
 /// (5.74; 11.24° → 2.29°, its input 3.40°) and an 866-vertex bumpy sphere with 5% moved
 /// (7.96; 11.12° → 2.04°, from 3.86°): their detail at the edges' scale hid the impulses from
 /// the spike share and the height readings. CAD shapes are left out: their creases make a
-/// tail of their own (Gaussian noise on them read up to 8.3).
+/// tail of their own (Gaussian noise on them read up to 8.3). Below σ = 0.05 the surface's own
+/// detail makes the tail (σ = 0.02 on igea, the bunnies, bone and the cow: 5.38–9.89), and
+/// those inputs read spiky too: the clean and σ = 0.02 cow and bunnies came out better, bone,
+/// igea and a bunny under σ = 0.02 2–6% worse than their input (README, "Nearly clean inputs").
 pub const SPIKY_KURTOSIS: f64 = 5.0;
 
 /// A spike is a vertex whose detrended offset is over this many times every neighbour's
