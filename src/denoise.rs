@@ -528,6 +528,10 @@ pub struct DenoiseReport {
     /// Whether the curved restart added creases (facets) and was tried once more at
     /// [`crate::params::CURVED_RETRY_R_FACTOR`] × its r.
     pub curved_retry: bool,
+    /// Where the curved restart's first try moved the surface further than the noise did (and
+    /// cut no facets): that try, then the runs of the search for its r ([`CurvedTry`]), in
+    /// order.
+    pub curved_search: Vec<CurvedTry>,
     /// Whether the curved restart was tried on a shape the input read as smooth, for the
     /// planes of its first output ([`crate::params::planes_on_smooth`]).
     pub smooth_with_planes: bool,
@@ -905,6 +909,17 @@ fn run_rule(
                     // Kept without the discrepancy check: its displacements say nothing.
                     report.displacements = None;
                 }
+                if kind == RestartKind::Curved
+                    && matches!(outcome, Restarted::Rejected { faceted: false })
+                    && report.displacements.is_some_and(moved_too_far)
+                {
+                    // Too far, not faceted: r is searched down to where the smoothing moves
+                    // the surface as far as the noise did.
+                    let (searched, r_found) =
+                        search_curved_r(problem, &first, &opts_out, device, progress, &mut report)?;
+                    outcome = searched;
+                    restart_params.1 = r_found;
+                }
                 if matches!(outcome, Restarted::Rejected { faceted: true }) {
                     // Past the facet cliff: once more, well below it.
                     restart_params.1 *= crate::params::CURVED_RETRY_R_FACTOR;
@@ -1165,6 +1180,20 @@ struct Candidate<'a> {
     positions: &'a [V3],
 }
 
+/// One run of the curved restart's search for r ([`DenoiseReport::curved_search`]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct CurvedTry {
+    /// The r tried (at the restart's α).
+    pub r: f64,
+    /// The output's displacement over the noise's ([`DenoiseReport::displacements`]).
+    pub displacement_ratio: f64,
+    /// Whether the discrepancy and facet checks kept it.
+    pub kept: bool,
+    /// Whether its ALM met ε before the iteration cap (for a run turned down, and for the
+    /// first try, whose run the report does not keep: the first pass's).
+    pub converged: bool,
+}
+
 /// Which restart a [`Candidate`] is.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum RestartKind {
@@ -1259,6 +1288,104 @@ fn restart(
         report.converged = converged;
         Ok(Restarted::Rejected { faceted })
     }
+}
+
+/// Whether a restart's displacements (`[first, restarted, target]`, [`discrepancy`]) say it
+/// moved the surface more than [`crate::params::PLAIN_DISPLACEMENT_MAX`] times as far as the
+/// noise did.
+fn moved_too_far(d: [f64; 3]) -> bool {
+    d[1] > crate::params::PLAIN_DISPLACEMENT_MAX * d[2]
+}
+
+/// The curved restart's r, searched where its first try moved the surface further than the
+/// noise did without cutting the side into facets (Morozov's discrepancy principle, as
+/// [`discrepancy`] reads it; not in the paper). r is lowered by
+/// [`crate::params::CURVED_RETRY_R_FACTOR`] while the output still moves too far, then bisected
+/// (geometrically) between the last r too far and the first too near, up to
+/// [`crate::params::CURVED_SEARCH_RUNS`] runs; the first run the check keeps is taken. A kept
+/// run that ended at the iteration cap without meeting ε stands on a stretch of r where the
+/// output jumps with r (README "Parameters"), so r × [`crate::params::CURVED_NUDGE`] is tried
+/// once and taken where it is kept too and meets ε. The first try and each run are listed in
+/// [`DenoiseReport::curved_search`]. Returns the outcome and its r (the last tried where none
+/// was kept, and then [`Restarted::Rejected`]).
+fn search_curved_r(
+    problem: &Problem,
+    first: &Candidate,
+    opts: &DenoiseOptions,
+    device: Option<&crate::gpu::GpuContext>,
+    progress: &mut dyn FnMut(usize),
+    report: &mut DenoiseReport,
+) -> Result<(Restarted, f64)> {
+    let alpha = first.params.0;
+    let mut too_far = first.params.1;
+    let mut too_near: Option<f64> = None;
+    // Lists a run just made (its displacements and convergence are the report's).
+    let record = |report: &mut DenoiseReport, r: f64, kept: bool| {
+        let d = report.displacements.unwrap_or([0.0, 0.0, 1.0]);
+        report.curved_search.push(CurvedTry {
+            r,
+            displacement_ratio: d[1] / d[2].max(1e-12),
+            kept,
+            converged: report.converged,
+        });
+    };
+    record(report, too_far, false);
+    let mut try_r = |r: f64, report: &mut DenoiseReport| -> Result<Restarted> {
+        let candidate = Candidate {
+            params: (alpha, r),
+            ..*first
+        };
+        let outcome = restart(problem, &candidate, opts, device, progress, report)?;
+        record(report, r, matches!(outcome, Restarted::Kept(..)));
+        Ok(outcome)
+    };
+    let mut r = too_far;
+    for _ in 0..crate::params::CURVED_SEARCH_RUNS {
+        r = match too_near {
+            None => too_far * crate::params::CURVED_RETRY_R_FACTOR,
+            Some(near) => (near * too_far).sqrt(),
+        };
+        match try_r(r, report)? {
+            Restarted::Kept(n, p) => {
+                if report.converged {
+                    return Ok((Restarted::Kept(n, p), r));
+                }
+                let kept_report = (
+                    report.alpha,
+                    report.r,
+                    report.displacements,
+                    report.crease_edges,
+                );
+                let nudged = r * crate::params::CURVED_NUDGE;
+                return match try_r(nudged, report)? {
+                    Restarted::Kept(n2, p2) if report.converged => {
+                        Ok((Restarted::Kept(n2, p2), nudged))
+                    }
+                    _ => {
+                        (
+                            report.alpha,
+                            report.r,
+                            report.displacements,
+                            report.crease_edges,
+                        ) = kept_report;
+                        report.converged = false;
+                        Ok((Restarted::Kept(n, p), r))
+                    }
+                };
+            }
+            Restarted::Rejected { faceted: true } => {
+                return Ok((Restarted::Rejected { faceted: true }, r))
+            }
+            Restarted::Rejected { faceted: false } => {
+                if report.displacements.is_some_and(moved_too_far) {
+                    too_far = r;
+                } else {
+                    too_near = Some(r);
+                }
+            }
+        }
+    }
+    Ok((Restarted::Rejected { faceted: false }, r))
 }
 
 /// Morozov's discrepancy principle between a first output and a restarted one (positions in

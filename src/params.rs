@@ -2092,6 +2092,20 @@ pub fn crease_band(topo: &Topology, jumps: &[V3]) -> Vec<bool> {
 /// 1.219 / 1.233 / 1.284 × the oracle's error over the 36.
 pub const CURVED_RETRY_R_FACTOR: f64 = 0.3;
 
+/// Runs of the curved restart's search for r, at most, where its first try moved the surface
+/// further than the noise did (`denoise::search_curved_r`). Lowering r by
+/// [`CURVED_RETRY_R_FACTOR`] a run, then bisecting: on pymeshlab's airplane (10.8k faces) under
+/// σ = 0.1 / 0.2 / 0.3 along the normals and isotropic σ = 0.3 the search kept a run at the
+/// 2nd / 5th / 5th / 3rd (README "Parameters").
+pub const CURVED_SEARCH_RUNS: usize = 7;
+
+/// Where the run the curved restart's search keeps reached the iteration cap without meeting
+/// ε, its r is tried once more times this, and taken where that run is kept and meets ε. On the
+/// airplane under σ = 0.3 the kept run (r 0.0240) ended at the cap at 6.99°, r × 1.05 met ε at
+/// 5.43° (oracle 5.49°); the output at the cap jumps with r there (5.44–7.03° over r
+/// 0.0230–0.0245 at that α, the converged ones 5.42–5.56°).
+pub const CURVED_NUDGE: f64 = 1.05;
+
 /// The share of the edge ends of the faces `on_plane` that lead to a counted face (positive
 /// area) not on it: about 1/w for a region w faces wide.
 fn strip_fraction(topo: &Topology, areas: &[f64], on_plane: &[bool]) -> f64 {

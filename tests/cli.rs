@@ -174,6 +174,51 @@ fn where_the_hold_out_check_takes_another_candidate_the_rules_own_run_is_reporte
 }
 
 #[test]
+fn the_curved_restarts_search_for_r_is_reported() {
+    use tvdenoise::mesh::io::{write_mesh, WriteOptions};
+    use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
+    // `generate-set`'s 28-vertex scan under σ = 0.2 along the normals, seed 11: the curved
+    // restart's first try moved the surface too far, and r is searched down
+    // (`tests/params.rs`).
+    let options = NoiseOptions {
+        sigma: 0.2,
+        mode: NoiseMode::Normal,
+        fraction: 1.0,
+        seed: 11,
+    };
+    let noisy = add_noise(&tvdenoise::generate::scan(3, 0.03, 12.0), &options).unwrap();
+    let input = tmp("curved_search_scan.obj");
+    let out = tmp("curved_search_scan_out.obj");
+    for p in [&input, &out] {
+        let _ = std::fs::remove_file(p);
+    }
+    write_mesh(&input, &noisy, &WriteOptions::default()).unwrap();
+    let run = |json: bool| {
+        let mut extra = vec!["--no-holdout"];
+        if json {
+            extra.push("--json");
+        }
+        denoise_stdout(&input, &out, &extra)
+    };
+    let v: serde_json::Value = serde_json::from_str(&run(true)).unwrap();
+    let tries = v["curved_search"].as_array().expect("curved_search");
+    assert!(tries.len() >= 2, "{v}");
+    let last = &tries[tries.len() - 1];
+    assert_eq!(last["kept"], true, "{v}");
+    assert_eq!(v["r"], last["r"], "{v}");
+    let text = run(false);
+    let first = tries[0]["displacement_ratio"].as_f64().unwrap();
+    let r = last["r"].as_f64().unwrap();
+    assert!(
+        text.contains(&format!(
+            "the first try moved the surface {first:.2}x as far as the noise did, so r was searched down in {} runs: kept at r = {r:.4}",
+            tries.len() - 1
+        )),
+        "{text}"
+    );
+}
+
+#[test]
 fn errors_name_the_file_exit_non_zero_and_write_nothing() {
     let out = tmp("never.obj");
     let _ = std::fs::remove_file(&out);

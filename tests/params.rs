@@ -1921,3 +1921,57 @@ fn sparse_impulses_hidden_in_a_scans_detail_read_spiky_by_the_kurtosis_and_come_
         "{after:.2}° against the input's {before:.2}°"
     );
 }
+
+#[test]
+fn a_curved_restart_that_moves_the_surface_too_far_searches_its_r_down() {
+    // `generate-set`'s 28-vertex scan (`generate scan --n 3`) under σ = 0.2 along the normals,
+    // seed 11. A mesh this coarse reads piecewise-flat and mostly curved; the curved restart's
+    // first try moved the surface 1.5× as far as the noise did and was dropped, which left the
+    // first output (13.81°). The search lowers r to where the smoothing moves it no further
+    // than the noise did.
+    let clean = generate::scan(3, 0.03, 12.0);
+    let input = noisy(&clean, 0.2, NoiseMode::Normal, 11);
+    let problem = Problem::new(&input, "scan").expect("problem");
+    let opts = tvdenoise::DenoiseOptions {
+        holdout: false,
+        ..Default::default()
+    };
+    let default = tvdenoise::denoise::run(&problem, &opts, None, &mut |_| {}).expect("denoise");
+    let report = default.report.clone();
+    let tries = &report.curved_search;
+    assert!(tries.len() >= 2, "{report:?}");
+    let (first, last) = (tries[0], tries[tries.len() - 1]);
+    assert!(
+        first.displacement_ratio > params::PLAIN_DISPLACEMENT_MAX && !first.kept,
+        "{tries:?}"
+    );
+    // Each run lowers r below the first try's, and the one kept is within the bound.
+    assert!(tries[1..].iter().all(|t| t.r < first.r), "{tries:?}");
+    assert!(last.kept && report.curved_restart, "{tries:?}");
+    assert!(
+        last.displacement_ratio <= params::PLAIN_DISPLACEMENT_MAX,
+        "{tries:?}"
+    );
+    assert!(
+        (report.r - last.r).abs() < 1e-12,
+        "{} vs {}",
+        report.r,
+        last.r
+    );
+    // Against the first output, which the dropped restart left.
+    let first_output = run_at(&problem, problem.estimate.alpha, problem.estimate.r);
+    let err = |d| msae_deg(d, &input, &clean);
+    let (searched, kept_first) = (err(default), err(first_output));
+    let before = msae_deg_of(&input, &clean);
+    eprintln!(
+        "scan σ = 0.2: input {before:.2}°, first output {kept_first:.2}°, searched {searched:.2}°"
+    );
+    assert!(
+        searched < 0.9 * kept_first,
+        "{searched:.2}° vs {kept_first:.2}°"
+    );
+    assert!(
+        searched < before,
+        "{searched:.2}° vs the input's {before:.2}°"
+    );
+}

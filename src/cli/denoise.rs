@@ -489,6 +489,23 @@ fn coarse_caution(r: &tvdenoise::DenoiseReport) -> String {
     )
 }
 
+/// The curved restart's search for r, where it ran ([`tvdenoise::DenoiseReport::curved_search`]):
+/// how far the first try moved the surface, and where the search ended.
+fn curved_search(r: &tvdenoise::DenoiseReport) -> String {
+    let (Some(first), Some(last)) = (r.curved_search.first(), r.curved_search.last()) else {
+        return String::new();
+    };
+    format!(
+        "; the first try moved the surface {:.2}x as far as the noise did, so r was searched down in {} runs: {} at r = {:.4} ({:.2}x{})",
+        first.displacement_ratio,
+        r.curved_search.len() - 1,
+        if last.kept { "kept" } else { "none kept, the last" },
+        last.r,
+        last.displacement_ratio,
+        if last.converged { "" } else { ", at the iteration cap" }
+    )
+}
+
 /// The summary's lines of the decisions read on a run's outputs (restarts, kept vertices,
 /// the noise's kind), for the final run and, where the hold-out check took another α and r,
 /// the rule's own ([`tvdenoise::DenoiseReport::rule`]).
@@ -513,8 +530,9 @@ fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
                     r.curved_jump.unwrap_or(0.0),
                     if r.curved_retry {
                         " (a second time at a lower r: the first try cut the side into facets)"
+                            .to_string()
                     } else {
-                        ""
+                        curved_search(r)
                     }
                 )
             } else if let Some([first, restarted]) = r.crease_edges {
@@ -522,7 +540,7 @@ fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
                     ": mostly curved, but the heavier smoothing was not kept: it cut the side into facets or moved the surface further than the noise did (edges over {:.0} deg: {first} on the first output, {restarted} on the smoothed one{})",
                     tvdenoise::params::CREASE_BAND_DEG,
                     if r.curved_retry { ", second try" } else { "" }
-                )
+                ) + &curved_search(r)
             } else if let Some(read) = r
                 .plane_read_share
                 .filter(|&a| a < tvdenoise::params::PLANE_READ_SHARE_FULL)
