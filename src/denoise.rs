@@ -78,6 +78,8 @@ pub struct DenoiseOptions {
     pub min_iterations: usize,
     /// See [`FilterParams::stop_ramp`].
     pub stop_ramp: f64,
+    /// See [`FilterParams::drift_factor`].
+    pub drift_factor: f64,
     pub vertex_iterations: usize,
     pub solver: SolverKind,
     pub backend: Backend,
@@ -122,6 +124,7 @@ impl Default for DenoiseOptions {
             reweight_iterations: f.reweight_iterations,
             min_iterations: f.min_iterations,
             stop_ramp: f.stop_ramp,
+            drift_factor: f.drift_factor,
             vertex_iterations: 35,
             solver: f.solver,
             backend: Backend::Cpu,
@@ -168,6 +171,7 @@ impl DenoiseOptions {
             reweight_iterations: self.reweight_iterations,
             min_iterations: self.min_iterations,
             stop_ramp: self.stop_ramp,
+            drift_factor: self.drift_factor,
             solver: self.solver,
             cg_tolerance: self.cg_tolerance,
             cg_max_iterations: self.cg_max_iterations,
@@ -558,6 +562,12 @@ pub struct DenoiseReport {
     pub min_iterations: usize,
     /// How soft the ε stop was ([`FilterParams::stop_ramp`]; 1: the paper's hard stop).
     pub stop_ramp: f64,
+    /// [`FilterParams::drift_factor`] of the run.
+    pub drift_factor: f64,
+    /// For each pass of the output that reached the cap K and had drifted past its most
+    /// settled iterate ([`FilterParams::drift_factor`]): that iterate's number, whose normals
+    /// the pass took. Empty where every pass met ε or ended where it was most settled.
+    pub settled_at: Vec<usize>,
     pub vertex_iterations: usize,
     /// Seconds: preparing the mesh (topology, geometry, estimate).
     pub prepare_seconds: f64,
@@ -747,6 +757,7 @@ fn run_rule(
         reweight_iterations: opts.reweight_iterations,
         min_iterations: opts.min_iterations,
         stop_ramp: opts.stop_ramp,
+        drift_factor: opts.drift_factor,
         vertex_iterations: opts.vertex_iterations,
         ..Default::default()
     };
@@ -1532,7 +1543,11 @@ fn run_pass(
         report.vertex_seconds += t.elapsed().as_secs_f64();
         (normals, positions, f)
     };
+    if report.passes == 0 {
+        report.settled_at.clear();
+    }
     report.passes += 1;
+    report.settled_at.extend(filter.settled_at);
     report.iterations += filter.iterations;
     report.converged = filter.converged && (first || report.converged);
     report.final_change = filter.final_change;

@@ -39,6 +39,16 @@ pub const MIN_ITERATIONS: usize = 0;
 /// `../shared/data` 0.9% (0.2% at 1.5), and more of them moved by over 5% under α, r ± 5%.
 pub const STOP_RAMP: f64 = 1.0;
 
+/// Default of [`FilterParams::drift_factor`]. Where a run reaches the cap K, its last change
+/// over the least it had reads how far it drifted from its most settled iterate: on a
+/// 360-vertex torus with 5% of its vertices moved (α 10, r 0.05) the change falls to
+/// 5.7·10⁻⁶ at iteration 17 and climbs to 1.6 by the cap (a ratio of 28,000), where the
+/// output is 5.77° from the clean normals against 0.59° at iteration 17. At 100 no output of
+/// the 21 inputs of `../shared/data` changes; at 10 or 1 the runs that only wander near their
+/// least (bunny with 10% moved: ratios of 11–43; bunny σ = 0.3: 1.1) change too, and those
+/// lose (README "The method, as implemented", "Runs that drift away").
+pub const DRIFT_FACTOR: f64 = 100.0;
+
 /// Parameters of Algorithm 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilterParams {
@@ -75,6 +85,17 @@ pub struct FilterParams {
     /// output jumps with α and r (the airplane above: 1.29° and 2.19°); with the weights the
     /// output follows the change, and so α and r, continuously.
     pub stop_ramp: f64,
+    /// How far past its most settled iterate a run that reaches the cap K may have drifted
+    /// before that iterate is taken instead of the cap's (not in the paper; `f64::INFINITY`
+    /// is the paper's, the normals at K). Where the run ends at K without meeting ε and its
+    /// last change `‖N^K − N^{K−1}‖²_V` is over `drift_factor` times the least change of the
+    /// run, the output is the normals of the iteration with that least change
+    /// ([`Settled`]). With the weights held (and even before), the normalisation of the
+    /// N-subproblem's solution keeps Algorithm 1 from being a convex ALM, and on some meshes
+    /// its change falls near ε and then grows by orders of magnitude: the field drifts away
+    /// from the minimiser it was nearing. Only runs that reach the cap are touched; with the
+    /// soft stop ([`FilterParams::stop_ramp`] > 1) only those whose soft stop took no weight.
+    pub drift_factor: f64,
     /// N-subproblem solver.
     pub solver: SolverKind,
     /// CG relative residual target per channel.
@@ -93,6 +114,7 @@ impl Default for FilterParams {
             reweight_iterations: REWEIGHT_ITERATIONS,
             min_iterations: MIN_ITERATIONS,
             stop_ramp: STOP_RAMP,
+            drift_factor: DRIFT_FACTOR,
             solver: SolverKind::Auto,
             cg_tolerance: 1e-6,
             cg_max_iterations: 500,
@@ -145,6 +167,15 @@ impl FilterParams {
                 format!("must be a finite number >= 1, got {}", self.stop_ramp),
             ));
         }
+        if self.drift_factor.is_nan() || self.drift_factor < 1.0 {
+            return Err(Error::param(
+                "drift-factor",
+                format!(
+                    "must be a number >= 1 (inf: never), got {}",
+                    self.drift_factor
+                ),
+            ));
+        }
         if !(self.eps.is_finite() && self.eps >= 0.0) {
             return Err(Error::param(
                 "eps",
@@ -185,6 +216,68 @@ pub struct FilterReport {
     pub iterate_seconds: f64,
     /// The share of the output from iterations before the last ([`SoftStop`]).
     pub blended_share: f64,
+    /// Where the run reached the cap K and had drifted over [`FilterParams::drift_factor`]
+    /// past its most settled iterate: that iterate's number (1-based, as `iterations`), whose
+    /// normals are the output. `None` otherwise.
+    pub settled_at: Option<usize>,
+}
+
+/// The most settled iterate of a run: the iteration with the least change
+/// `‖N^k − N^{k−1}‖²_V` so far ([`FilterParams::drift_factor`]). The CPU filter keeps its
+/// normals on the host, the GPU filter in a device buffer; both ask it when to copy them and,
+/// at the end, whether to output them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settled {
+    least: f64,
+    at: usize,
+}
+
+impl Default for Settled {
+    fn default() -> Self {
+        Settled {
+            least: f64::INFINITY,
+            at: 0,
+        }
+    }
+}
+
+impl Settled {
+    /// Takes iteration `k`'s (0-based) change; returns whether it is the least so far (its
+    /// normals are then to be kept).
+    pub fn observe(&mut self, k: usize, change: f64) -> bool {
+        if change < self.least {
+            self.least = change;
+            self.at = k;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// The least change seen (infinite before any).
+    pub fn least(&self) -> f64 {
+        self.least
+    }
+
+    /// Ends a run's report: its [`FilterReport::blended_share`] from `stop` and, where the run
+    /// reached the cap with no soft-stop weight taken and drifted over `factor` past its most
+    /// settled iterate, [`FilterReport::settled_at`] ([`Settled::fallback`]).
+    pub fn conclude(&self, report: &mut FilterReport, stop: &SoftStop, factor: f64) {
+        report.blended_share = stop.blended_share();
+        if !report.converged && report.blended_share == 0.0 {
+            report.settled_at = self
+                .fallback(report.iterations, report.final_change, factor)
+                .map(|k| k + 1);
+        }
+    }
+
+    /// For a run that ended after `iterations` with `final_change`, not meeting ε and with no
+    /// soft-stop weight taken: the 0-based iteration whose normals to output instead of the
+    /// last, where the last change is over `factor` times the least. `None` to keep the last.
+    pub fn fallback(&self, iterations: usize, final_change: f64, factor: f64) -> Option<usize> {
+        let drifted = final_change > factor * self.least;
+        (drifted && self.least.is_finite() && self.at + 1 < iterations).then_some(self.at)
+    }
 }
 
 /// The soft ε stop ([`FilterParams::stop_ramp`]): the output is the expected normals of a run
@@ -536,6 +629,9 @@ impl<'a> NormalFilter<'a> {
             ..Default::default()
         };
         let mut stop = SoftStop::default();
+        let mut settled = Settled::default();
+        let mut settled_normals: Vec<V3> = Vec::new();
+        let track = self.params.drift_factor.is_finite();
         for k in 0..self.params.max_iterations {
             let (change, stats) = self.step(n_in, &mut state, k)?;
             report.iterations = k + 1;
@@ -548,13 +644,20 @@ impl<'a> NormalFilter<'a> {
                     "the normal filter diverged (non-finite normals)",
                 ));
             }
+            if track && settled.observe(k, change) {
+                settled_normals.clone_from(&state.normals);
+            }
             if stop.add(self.params.stop_weight(k, change), Some(&state.normals)) {
                 report.converged = true;
                 break;
             }
         }
-        report.blended_share = stop.blended_share();
-        let normals = stop.finish(state.normals);
+        settled.conclude(&mut report, &stop, self.params.drift_factor);
+        let normals = if report.settled_at.is_some() {
+            settled_normals
+        } else {
+            stop.finish(state.normals)
+        };
         report.iterate_seconds = t0.elapsed().as_secs_f64();
         Ok((normals, report))
     }

@@ -219,6 +219,41 @@ fn the_curved_restarts_search_for_r_is_reported() {
 }
 
 #[test]
+fn a_pass_that_drifted_past_its_settled_iterate_says_so() {
+    use tvdenoise::mesh::io::{write_mesh, WriteOptions};
+    let (_, noisy) = tvdenoise::testdata::drifting_torus();
+    let input = tmp("drifting_torus.obj");
+    let out = tmp("drifting_torus_out.obj");
+    for p in [&input, &out] {
+        let _ = std::fs::remove_file(p);
+    }
+    write_mesh(&input, &noisy, &WriteOptions::default()).unwrap();
+    let fixed = [
+        "--alpha",
+        "10",
+        "--r",
+        "0.05",
+        "--passes",
+        "1",
+        "--no-holdout",
+    ];
+    let run = |extra: &[&str]| denoise_stdout(&input, &out, &[&fixed[..], extra].concat());
+    let v: serde_json::Value = serde_json::from_str(&run(&["--json"])).unwrap();
+    assert_eq!(v["settled_at"], serde_json::json!([17]), "{v}");
+    assert_eq!(v["converged"], false, "{v}");
+    assert_eq!(v["drift_factor"], 100.0, "{v}");
+    let text = run(&[]);
+    assert!(
+        text.contains("a pass drifted over 100x past its most settled iterate, whose normals it took (iteration 17)"),
+        "{text}"
+    );
+    let paper: serde_json::Value =
+        serde_json::from_str(&run(&["--json", "--drift-factor", "inf"])).unwrap();
+    assert_eq!(paper["settled_at"], serde_json::json!([]), "{paper}");
+    assert!(!run(&["--drift-factor", "inf"]).contains("most settled"));
+}
+
+#[test]
 fn errors_name_the_file_exit_non_zero_and_write_nothing() {
     let out = tmp("never.obj");
     let _ = std::fs::remove_file(&out);
@@ -247,6 +282,10 @@ fn errors_name_the_file_exit_non_zero_and_write_nothing() {
         (
             vec!["denoise", "data/part_noisy.obj", "--passes", "0"],
             "passes",
+        ),
+        (
+            vec!["denoise", "data/part_noisy.obj", "--drift-factor", "0.5"],
+            "drift-factor",
         ),
     ];
     for (args, needle) in cases {

@@ -506,3 +506,73 @@ fn with_a_ramp_of_one_the_output_is_the_first_iterate_under_eps() {
     assert!(its[..its.len() - 1].iter().all(|(c, _)| *c >= params.eps));
     assert_eq!(out, its[its.len() - 1].1);
 }
+
+#[test]
+fn the_settled_iterate_is_taken_only_where_the_run_drifted_past_it() {
+    use tvdenoise::filter::Settled;
+    let mut s = Settled::default();
+    assert_eq!(s.fallback(0, 1.0, 100.0), None, "no iteration seen");
+    let changes = [1.0, 1e-3, 2e-5, 5e-5, 1e-4, 4e-3];
+    let least: Vec<bool> = changes
+        .iter()
+        .enumerate()
+        .map(|(k, &c)| s.observe(k, c))
+        .collect();
+    assert_eq!(least, [true, true, true, false, false, false]);
+    assert_eq!(s.least(), 2e-5);
+    // The last change (4e-3) is 200x the least (at iteration 2, 0-based).
+    assert_eq!(s.fallback(6, 4e-3, 100.0), Some(2));
+    assert_eq!(s.fallback(6, 4e-3, 250.0), None);
+    assert_eq!(s.fallback(6, 4e-3, f64::INFINITY), None);
+    // Where the last iteration is the least, the last is the settled one.
+    let mut t = Settled::default();
+    t.observe(0, 1e-2);
+    t.observe(1, 1e-9);
+    assert_eq!(t.fallback(2, 1e-9, 1.0), None);
+}
+
+#[test]
+fn a_run_that_drifts_away_at_the_cap_outputs_its_most_settled_iterate() {
+    use tvdenoise::filter::{FilterParams, NormalFilter};
+    let (clean, noisy) = tvdenoise::testdata::drifting_torus();
+    assert_eq!(clean.n_vertices(), 360);
+    let problem = Problem::new(&noisy, "torus").unwrap();
+    let params = FilterParams {
+        alpha: 10.0,
+        r: 0.05,
+        ..FilterParams::default()
+    };
+    let run = |p: FilterParams| {
+        NormalFilter::new(&problem.topology, &problem.geometry, p)
+            .unwrap()
+            .run(&problem.normals_in, |_| {})
+            .unwrap()
+    };
+    let (out, report) = run(params);
+    let (cap, cap_report) = run(FilterParams {
+        drift_factor: f64::INFINITY,
+        ..params
+    });
+    assert!(!report.converged && !cap_report.converged);
+    assert_eq!(
+        cap_report.settled_at, None,
+        "the paper's stop keeps the cap's"
+    );
+    let at = report
+        .settled_at
+        .expect("the run drifted: its settled iterate is taken");
+    // The output is that iterate exactly: the normals of the step-by-step run at `at`, whose
+    // change is the least of all 70, and the last over 100x it.
+    let steps = iterates(&problem, params, 0.0);
+    assert_eq!(steps.len(), params.max_iterations);
+    let least = steps.iter().map(|s| s.0).fold(f64::INFINITY, f64::min);
+    assert_eq!(steps[at - 1].0, least);
+    assert!(steps.last().unwrap().0 > 100.0 * least);
+    assert_eq!(out, steps[at - 1].1);
+    assert_eq!(cap, steps.last().unwrap().1);
+    // And it is the better one against the clean normals, by far.
+    let nc = normals(&clean);
+    let (settled, last) = (mean_angle(&out, &nc), mean_angle(&cap, &nc));
+    eprintln!("torus: iteration {at} {settled:.3}°, the cap {last:.3}°");
+    assert!(settled < 0.5 * last, "{settled:.3}° against {last:.3}°");
+}

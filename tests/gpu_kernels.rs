@@ -584,6 +584,52 @@ fn the_gpu_soft_stop_blends_the_iterates_as_the_cpus() {
     }
 }
 
+/// The drifting torus ([`tvdenoise::testdata::drifting_torus`]): the GPU takes the same
+/// most settled iterate as the CPU, and outputs its normals (those of a GPU run capped there;
+/// within 0.05° of the CPU's, which are 17 f32 iterations away).
+#[test]
+fn the_gpu_takes_the_settled_iterate_of_a_drifting_run_as_the_cpu() {
+    let name = "the_gpu_takes_the_settled_iterate_of_a_drifting_run_as_the_cpu";
+    let Some(ctx) = context_for_tests(name) else {
+        return;
+    };
+    let (_, noisy) = tvdenoise::testdata::drifting_torus();
+    let problem = Problem::new(&noisy, "torus").unwrap();
+    let params = FilterParams {
+        alpha: 10.0,
+        r: 0.05,
+        ..FilterParams::default()
+    };
+    let (gn, gr) = GpuFilter::new(&ctx, &problem, &params)
+        .unwrap()
+        .run(|_| {})
+        .unwrap();
+    let mut cpu = NormalFilter::new(&problem.topology, &problem.geometry, params).unwrap();
+    let (cn, cr) = cpu.run(&problem.normals_in, |_| {}).unwrap();
+    let at = cr.settled_at.expect("the CPU run drifted");
+    assert_eq!(gr.settled_at, Some(at), "{gr:?}");
+    let capped = FilterParams {
+        max_iterations: at,
+        drift_factor: f64::INFINITY,
+        ..params
+    };
+    let (gc, gcr) = GpuFilter::new(&ctx, &problem, &capped)
+        .unwrap()
+        .run(|_| {})
+        .unwrap();
+    assert_eq!((gcr.iterations, gcr.settled_at), (at, None));
+    let worst = |a: &[V3], b: &[V3]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| angle_deg(*x, *y))
+            .fold(0.0, f64::max)
+    };
+    let (to_capped, to_cpu) = (worst(&gn, &gc), worst(&gn, &cn));
+    eprintln!("drifting torus: settled at {at}; GPU to its capped run {to_capped:.2e} deg, to the CPU {to_cpu:.2e} deg");
+    assert!(to_capped < 1e-4, "{to_capped} deg");
+    assert!(to_cpu < 0.05, "{to_cpu} deg");
+}
+
 /// Forces a 10-workgroups-per-dimension limit so that every dispatch spills into a 2D grid
 /// (with idle workgroups at the end), and checks kernels and a whole run against the 1D one.
 #[test]

@@ -33,6 +33,12 @@ pub struct StopArgs {
     /// stop; 2 was measured (README "Parameters", "A soft ε stop").
     #[arg(long = "stop-ramp", default_value_t = tvdenoise::filter::STOP_RAMP)]
     pub stop_ramp: f64,
+    /// A pass that reaches the cap K with its last change over F times the least change it
+    /// had outputs the normals of that least change, its most settled iterate, instead of the
+    /// cap's: the run drifted away from the minimiser it was nearing. Not in the paper; inf
+    /// is the paper's (README "The method, as implemented", "Runs that drift away").
+    #[arg(long = "drift-factor", default_value_t = tvdenoise::filter::DRIFT_FACTOR)]
+    pub drift_factor: f64,
 }
 
 impl StopArgs {
@@ -42,6 +48,7 @@ impl StopArgs {
             reweight_iterations: self.reweight_iters,
             min_iterations: self.min_iters,
             stop_ramp: self.stop_ramp,
+            drift_factor: self.drift_factor,
             ..opts
         }
     }
@@ -411,6 +418,15 @@ fn print_summary(s: &Summary) {
     };
     if r.stop_ramp > 1.0 {
         held += &format!(", the eps stop soft over a factor {}", r.stop_ramp);
+    }
+    if !r.settled_at.is_empty() {
+        let at: Vec<String> = r.settled_at.iter().map(|k| k.to_string()).collect();
+        held += &format!(
+            "; {} drifted over {}x past its most settled iterate, whose normals it took (iteration {})",
+            if r.settled_at.len() == 1 { "a pass" } else { "passes" },
+            r.drift_factor,
+            at.join(", ")
+        );
     }
     println!(
         "normal filter: {} pass{}, {} ALM iterations in all ({}; weights recomputed in the first {} of each pass{held}), final ||N^k - N^(k-1)||^2_V = {:.3e}, {} CG iterations (max relative residual {:.1e})",

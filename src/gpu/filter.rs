@@ -252,6 +252,9 @@ struct Buffers {
     vertex_faces: wgpu::Buffer,
     normals: wgpu::Buffer,
     normals_prev: wgpu::Buffer,
+    /// The normals of the run's most settled iterate ([`crate::filter::Settled`]), copied
+    /// from `normals_prev` where an iteration's change is the least so far.
+    normals_settled: wgpu::Buffer,
     b: wgpu::Buffer,
     cg_r: wgpu::Buffer,
     cg_z: wgpu::Buffer,
@@ -649,6 +652,7 @@ impl<'a> GpuFilter<'a> {
                 vertex_faces: mk.init("vertex_faces", &topo.vertex_faces)?,
                 normals: mk.init("normals", &normals_in)?,
                 normals_prev: mk.zeroed("normals_prev", face4)?,
+                normals_settled: mk.zeroed("normals_settled", face4)?,
                 b: mk.zeroed("rhs", face4)?,
                 cg_r: mk.zeroed("cg r", face4)?,
                 cg_z: mk.zeroed("cg z", face4)?,
@@ -1420,12 +1424,23 @@ impl<'a> GpuFilter<'a> {
         let mut steer = self.execute_steer(&ops)?;
         let mut result_in_prev = false;
         let mut stop = crate::filter::SoftStop::default();
+        let mut settled = crate::filter::Settled::default();
+        let track = self.params.drift_factor.is_finite();
+        // Iteration k − 1 had the least change so far: N^{k−1} is still in N_prev (iteration
+        // k's start copies N into it only after this copy, in the same submission).
+        let mut keep_prev = false;
         for k in 0..max {
             steer = self.finish_solve(steer, &mut recorded)?;
             report.cg_iterations += steer.iterations as usize;
             report.cg_max_residual = report.cg_max_residual.max(steer.relative_residual());
             let last = k + 1 == max;
             let mut ops = Vec::new();
+            if std::mem::take(&mut keep_prev) {
+                ops.push(Op::Copy(
+                    &self.buffers.normals_prev,
+                    &self.buffers.normals_settled,
+                ));
+            }
             self.record_alm_tail(&mut ops, k);
             if !last {
                 // Speculative start of iteration k + 1; it first copies N^k into N_prev.
@@ -1462,19 +1477,28 @@ impl<'a> GpuFilter<'a> {
                 result_in_prev = !last;
                 break;
             }
+            // N^k is in N_prev after the speculative start (at the cap there is none, and
+            // the last iterate is never taken for the settled one).
+            keep_prev = track && settled.observe(k, change) && !last;
         }
+        settled.conclude(&mut report, &stop, self.params.drift_factor);
         let b = &self.buffers;
         let ops = if result_in_prev {
             // Undo the speculative start: N^k is in N_prev.
             vec![Op::Copy(&b.normals_prev, &b.normals)]
+        } else if report.settled_at.is_some() {
+            vec![Op::Copy(&b.normals_settled, &b.normals)]
         } else {
             Vec::new()
         };
         let bytes = self.execute(&ops, Some((&b.normals, self.n_faces as u64 * 16)))?;
         let mut normals = bytes_to_v3(&bytes);
         crate::filter::normalize(&mut normals);
-        report.blended_share = stop.blended_share();
-        let normals = stop.finish(normals);
+        let normals = if report.settled_at.is_some() {
+            normals
+        } else {
+            stop.finish(normals)
+        };
         report.iterate_seconds = t0.elapsed().as_secs_f64();
         let mut stats = self.stats.get();
         stats.alm_iterations = report.iterations;
