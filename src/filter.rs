@@ -42,12 +42,13 @@ pub const STOP_RAMP: f64 = 1.0;
 /// Default of [`FilterParams::drift_factor`]. Where a run reaches the cap K, its last change
 /// over the least it had reads how far it drifted from its most settled iterate: on a
 /// 360-vertex torus with 5% of its vertices moved (α 10, r 0.05) the change falls to
-/// 5.7·10⁻⁶ at iteration 17 and climbs to 1.6 by the cap (a ratio of 28,000), where the
-/// output is 5.77° from the clean normals against 0.59° at iteration 17. At 100 no output of
-/// the 21 inputs of `../shared/data` changes; at 10 or 1 the runs that only wander near their
-/// least (bunny with 10% moved: ratios of 11–43; bunny σ = 0.3: 1.1) change too, and those
-/// lose (README "The method, as implemented", "Runs that drift away").
-pub const DRIFT_FACTOR: f64 = 100.0;
+/// 5.7·10⁻⁵ at iteration 17 and climbs to 1.6 by the cap (a ratio of 28,000), where the
+/// output is 5.77° from the clean normals against 0.59° at iteration 17. 50 is over the
+/// ratios of the runs that only wander near their least on the 21 inputs of `../shared/data`
+/// (bunny with 10% moved: 11–43; bunny σ = 0.3: 1.1), whose outputs it leaves bit for bit;
+/// at 10 or 1 those change too, and lose. 50 and 100 were measured on the other sets (README
+/// "The method, as implemented", "Runs that drift away").
+pub const DRIFT_FACTOR: f64 = 50.0;
 
 /// Parameters of Algorithm 1.
 #[derive(Debug, Clone, Copy, PartialEq)]

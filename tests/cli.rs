@@ -241,10 +241,13 @@ fn a_pass_that_drifted_past_its_settled_iterate_says_so() {
     let v: serde_json::Value = serde_json::from_str(&run(&["--json"])).unwrap();
     assert_eq!(v["settled_at"], serde_json::json!([17]), "{v}");
     assert_eq!(v["converged"], false, "{v}");
-    assert_eq!(v["drift_factor"], 100.0, "{v}");
+    assert_eq!(v["drift_factor"], tvdenoise::filter::DRIFT_FACTOR, "{v}");
     let text = run(&[]);
     assert!(
-        text.contains("a pass drifted over 100x past its most settled iterate, whose normals it took (iteration 17)"),
+        text.contains(&format!(
+            "a pass drifted over {}x past its most settled iterate, whose normals it took (iteration 17)",
+            tvdenoise::filter::DRIFT_FACTOR
+        )),
         "{text}"
     );
     let paper: serde_json::Value =

@@ -562,12 +562,12 @@ fn a_run_that_drifts_away_at_the_cap_outputs_its_most_settled_iterate() {
         .settled_at
         .expect("the run drifted: its settled iterate is taken");
     // The output is that iterate exactly: the normals of the step-by-step run at `at`, whose
-    // change is the least of all 70, and the last over 100x it.
+    // change is the least of all 70, and the last over the drift factor times it.
     let steps = iterates(&problem, params, 0.0);
     assert_eq!(steps.len(), params.max_iterations);
     let least = steps.iter().map(|s| s.0).fold(f64::INFINITY, f64::min);
     assert_eq!(steps[at - 1].0, least);
-    assert!(steps.last().unwrap().0 > 100.0 * least);
+    assert!(steps.last().unwrap().0 > params.drift_factor * least);
     assert_eq!(out, steps[at - 1].1);
     assert_eq!(cap, steps.last().unwrap().1);
     // And it is the better one against the clean normals, by far.
