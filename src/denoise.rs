@@ -564,9 +564,10 @@ pub struct DenoiseReport {
     pub stop_ramp: f64,
     /// [`FilterParams::drift_factor`] of the run.
     pub drift_factor: f64,
-    /// For each pass of the output that reached the cap K and had drifted past its most
-    /// settled iterate ([`FilterParams::drift_factor`]): that iterate's number, whose normals
-    /// the pass took. Empty where every pass met ε or ended where it was most settled.
+    /// For each pass counted in [`DenoiseReport::iterations`] (the first output's and any
+    /// restart's) that reached the cap K and had drifted past its most settled iterate
+    /// ([`FilterParams::drift_factor`]): that iterate's number, whose normals the pass took.
+    /// Empty where every pass met ε or ended where it was most settled.
     pub settled_at: Vec<usize>,
     pub vertex_iterations: usize,
     /// Seconds: preparing the mesh (topology, geometry, estimate).
@@ -1543,9 +1544,6 @@ fn run_pass(
         report.vertex_seconds += t.elapsed().as_secs_f64();
         (normals, positions, f)
     };
-    if report.passes == 0 {
-        report.settled_at.clear();
-    }
     report.passes += 1;
     report.settled_at.extend(filter.settled_at);
     report.iterations += filter.iterations;
