@@ -104,12 +104,22 @@ fn a_bumpy_sphere_with_a_few_vertices_moved_gets_a_lighter_alpha_and_comes_out_b
 
 #[test]
 fn a_thin_torus_under_isotropic_noise_gets_heavier_smoothing_and_comes_out_better() {
-    // 2.9k faces, tube 0.25, σ = 0.3 isotropic: the rule's α reads the noise too light.
+    // 2.9k faces, tube 0.25, σ = 0.3 isotropic: the rule's α reads the noise too light, and
+    // with the paper's stop (`drift_factor` infinite) its run drifts away by the cap.
     let clean = generate::torus(60, 24, 0.25);
     let input = noisy(&clean, 0.3, NoiseMode::Isotropic, 1.0, 37);
     let problem = Problem::new(&input, "torus").expect("prepare");
-    let rule = denoise(&problem, false);
-    let checked = denoise(&problem, true);
+    let with = |holdout: bool, drift_factor: f64| {
+        let opts = DenoiseOptions {
+            holdout,
+            drift_factor,
+            ..DenoiseOptions::default()
+        };
+        run(&problem, &opts, None, &mut |_| {}).expect("denoise")
+    };
+    let paper = f64::INFINITY;
+    let rule = with(false, paper);
+    let checked = with(true, paper);
     let h = checked.report.holdout.clone().expect("the check ran");
     assert_eq!(h.mode, Mode::Gaussian);
     assert_ne!(h.chosen, 0, "{h:?}");
@@ -119,8 +129,28 @@ fn a_thin_torus_under_isotropic_noise_gets_heavier_smoothing_and_comes_out_bette
         msae_deg(rule, &input, &clean),
         msae_deg(checked, &input, &clean),
     );
-    eprintln!("torus, σ = 0.3 isotropic: rule {a:.3}°, checked {b:.3}°");
+    eprintln!("torus, σ = 0.3 isotropic, the paper's stop: rule {a:.3}°, checked {b:.3}°");
     assert!(b < 0.9 * a, "checked {b:.3}° against the rule's {a:.3}°");
+    // By default the rule's run takes its most settled iterate instead (measured: 4.275°
+    // against 5.226°), and the check still takes the same heavier candidate (4.402°), within
+    // 5% of it: the drift was most of what the check made up for here.
+    let rule = with(false, tvdenoise::filter::DRIFT_FACTOR);
+    assert!(
+        !rule.report.settled_at.is_empty(),
+        "{:?}",
+        rule.report.settled_at
+    );
+    let checked = with(true, tvdenoise::filter::DRIFT_FACTOR);
+    assert_eq!(
+        checked.report.holdout.as_ref().map(|h| h.chosen),
+        Some(h.chosen)
+    );
+    let (c, d) = (
+        msae_deg(rule, &input, &clean),
+        msae_deg(checked, &input, &clean),
+    );
+    eprintln!("torus, by default: rule {c:.3}°, checked {d:.3}°");
+    assert!(c < 0.9 * a && d < 1.05 * c, "rule {c:.3}°, checked {d:.3}°");
 }
 
 #[test]

@@ -300,16 +300,34 @@ fn a_torus_is_smoothed_short_of_facets() {
     let c_sphere = sphere.curvature_jump.expect("curvature on a smooth shape");
     assert!(c > 2.0 * c_sphere, "torus {c}, sphere {c_sphere}");
     let default = run_default(&problem);
-    // The plain r of that sphere, on the torus.
-    let sphere_r = run_at(&problem, e.alpha, params::plain_r(c_sphere));
+    // The plain r of that sphere, on the torus, with the paper's stop: its run drifts into
+    // facets by the cap. By default it takes its most settled iterate instead, short of them
+    // (measured 0.811° against 13.7°), which its own r still beats.
+    let sphere_r = |drift_factor: f64| {
+        let opts = tvdenoise::denoise::DenoiseOptions {
+            alpha: Some(e.alpha),
+            r: Some(params::plain_r(c_sphere)),
+            drift_factor,
+            ..Default::default()
+        };
+        tvdenoise::denoise::run(&problem, &opts, None, &mut |_| {}).expect("run")
+    };
     let err = |d| msae_deg(d, &input, &clean);
-    let (own, other) = (err(default), err(sphere_r));
+    let own = err(default);
+    let (other, settled) = (
+        err(sphere_r(f64::INFINITY)),
+        err(sphere_r(tvdenoise::filter::DRIFT_FACTOR)),
+    );
     eprintln!(
-        "torus σ = 0.2: its own r {:.3} {own:.3}°, the sphere's r {:.3} {other:.3}°",
+        "torus σ = 0.2: its own r {:.3} {own:.3}°, the sphere's r {:.3} {other:.3}° ({settled:.3}° at its settled iterate)",
         e.r,
         params::plain_r(c_sphere)
     );
     assert!(own < 1.2 && own < 0.25 * other, "{own:.3}° vs {other:.3}°");
+    assert!(
+        own < settled && settled < 0.5 * other,
+        "{own:.3}° vs {settled:.3}°"
+    );
 }
 
 #[test]
