@@ -111,6 +111,12 @@ pub struct DenoiseOptions {
     /// only, on CAD shapes without flat planes: [`crate::holdout::checks`]), where it costs
     /// three to nine more runs per held-out mesh. On by default.
     pub holdout: bool,
+    /// Where a spiky input's unmoved vertices are kept but the output put back more of them
+    /// alone than chance gives ([`crate::params::MissedSpikes::dense`]: dense impulses), read
+    /// the kept ones again against the filtered normals' planes, and fit those found moved
+    /// too ([`crate::params::REREAD_ROUNDS`]; not in the paper). On by default; the hold-out
+    /// check's candidates run without it, so that it compares α and r alone.
+    pub reread_kept: bool,
 }
 
 impl Default for DenoiseOptions {
@@ -134,6 +140,7 @@ impl Default for DenoiseOptions {
             trust_faces: true,
             passes: PASSES,
             holdout: true,
+            reread_kept: true,
         }
     }
 }
@@ -513,6 +520,10 @@ pub struct DenoiseReport {
     /// over the vertices taken for unmoved that is at those spikes
     /// ([`crate::params::MissedSpikes::change`]).
     pub missed_change: Option<f64>,
+    /// Where the kept vertices were read again ([`crate::params::MissedSpikes::dense`],
+    /// [`DenoiseOptions::reread_kept`]): how many of them the re-readings took for moved
+    /// ([`crate::params::reread_moved`]) and fitted with the others.
+    pub reread_moved: Option<usize>,
     /// Where the input read plain under Gaussian noise on a smooth shape: the first output's
     /// [`crate::params::detail_displacement`] and the noise's own at that scale (the target of
     /// [`DenoiseReport::displacements`] times [`crate::params::white_noise_detail_share`]);
@@ -676,6 +687,7 @@ pub fn run(
     // runs one candidate at a time, bone (3k faces, 81 runs) took 39 s of checking.
     let check_opts = DenoiseOptions {
         backend: Backend::Cpu,
+        reread_kept: false,
         ..opts.clone()
     };
     let candidate_run = |p: &Problem, o: &DenoiseOptions| -> Result<(Vec<V3>, bool)> {
@@ -1089,12 +1101,34 @@ fn run_rule(
         report.missed_spikes = Some(check.share);
         report.missed_change = Some(check.change);
         if check.keep() {
-            report.impulse_kept = Some(keep_unmoved(
-                problem,
-                &normals,
-                &mut positions,
-                &with_exact(check.unmoved),
-            ));
+            let dense = opts.reread_kept && check.dense();
+            let mut unmoved = with_exact(check.unmoved);
+            let mut kept = keep_unmoved(problem, &normals, &mut positions, &unmoved);
+            if dense {
+                // Dense impulses: the kept vertices are read again against the filtered
+                // normals' planes, now that the moved ones found are fitted, and those that
+                // stand off them are fitted too (`REREAD_ROUNDS`).
+                let e = &problem.estimate;
+                let floor = e.height_noise.0 * e.mean_edge_length;
+                let mut more = 0;
+                for _ in 0..crate::params::REREAD_ROUNDS {
+                    let misfit = crate::params::plane_misfit(
+                        &problem.topology,
+                        &problem.faces,
+                        &normals,
+                        &positions,
+                    );
+                    let n =
+                        crate::params::reread_moved(&misfit, &mut unmoved, exact.as_deref(), floor);
+                    if n == 0 {
+                        break;
+                    }
+                    more += n;
+                    kept = keep_unmoved(problem, &normals, &mut positions, &unmoved);
+                }
+                report.reread_moved = Some(more);
+            }
+            report.impulse_kept = Some(kept);
         } else if opts.alpha.is_none()
             && opts.r.is_none()
             && problem.estimate.flatness < 0.5

@@ -332,6 +332,83 @@ pub const MISSED_SPIKE_SHARE_MAX: f64 = 0.02;
 /// See [`MISSED_SPIKE_SHARE_MAX`].
 pub const MISSED_CHANGE_MAX: f64 = 0.075;
 
+/// Where a spiky input's unmoved vertices are kept although the output put back over
+/// [`MISSED_SPIKE_SHARE`] of them alone ([`MissedSpikes::dense`]), more vertices were moved
+/// than the candidates took: with 20–30% of the vertices moved, a moved vertex's umbrella
+/// offset is read against neighbours of which a third are moved too, and the median it is
+/// measured by grows with them. Once the moved ones the candidates found are fitted, the
+/// kept vertices are read again, this many times, against the planes of their faces'
+/// filtered normals ([`plane_misfit`], [`reread_moved`]), and those found moved are fitted
+/// too. Measured with 30% of the vertices moved by σ = 0.5, where the candidates had left 704
+/// of the cow's 871 moved vertices at their input positions and 1,124 of bunny10k's 1,515
+/// (pymeshlab's meshes; README "Parameters"): 1 / 2 / 3 / 4 rounds gave the cow 14.77 / 14.67
+/// / 15.35 / 15.91° and bunny10k 8.58 / 8.27 / 8.51 / 8.80° (18.51° and 13.48° without;
+/// `tune`'s best α and r without, 15.72° and 9.60°; with the moved vertices known, 11.01° and
+/// 5.88°). More rounds erode the detail: each fitted vertex leaves its kept neighbours
+/// standing off the smoother planes.
+pub const REREAD_ROUNDS: usize = 2;
+/// In a re-reading ([`reread_moved`]), a kept vertex is taken for moved where its
+/// [`plane_misfit`] is over this many times the kept vertices' median, and over the noise
+/// level the input reads (its height-noise median in lengths). Measured (see
+/// [`REREAD_ROUNDS`]): factors 2 / 3 / 4 / 5 in two rounds gave the cow with 30% moved 14.88 /
+/// 14.67 / 15.07 / 16.15° and bunny10k 8.33 / 8.27 / 8.86 / 10.56°. The floor took a
+/// generated 1.1k-vertex cone with 20% moved from 1.65° to 1.15° (1.56° not re-read), where
+/// most kept vertices lie exactly on its planes and the median misfit is a tenth of the
+/// noise's.
+pub const REREAD_FACTOR: f64 = 3.0;
+
+/// How far each vertex stands from the planes of its faces' filtered `normals`: the length of
+/// one step of Sun et al.'s vertex update ([`crate::vertex_update::step`]) from `positions`,
+/// `|Σ_f n_f (n_f · (c_f − v))| / |F_v|`. A vertex impulsive noise moved off a surface whose
+/// other vertices were fitted stands off them by about a third of its move (it is one of its
+/// faces' three corners); an unmoved one by the filtered normals' own error.
+pub fn plane_misfit(
+    topo: &Topology,
+    faces: &[[u32; 3]],
+    normals: &[V3],
+    positions: &[V3],
+) -> Vec<f64> {
+    let mut stepped = vec![[0.0; 3]; positions.len()];
+    crate::vertex_update::step(topo, faces, normals, positions, &mut stepped);
+    positions
+        .iter()
+        .zip(&stepped)
+        .map(|(p, q)| norm(crate::operators::sub(*q, *p)))
+        .collect()
+}
+
+/// One re-reading of the vertices taken for unmoved ([`REREAD_ROUNDS`]): those of `unmoved`
+/// whose `misfit` ([`plane_misfit`]) is over [`REREAD_FACTOR`] times the median over
+/// `unmoved` and over `floor` are taken for moved, except where `proven` says the input
+/// proves them unmoved ([`exactly_unmoved`]). Returns how many.
+pub fn reread_moved(
+    misfit: &[f64],
+    unmoved: &mut [bool],
+    proven: Option<&[bool]>,
+    floor: f64,
+) -> usize {
+    let mut kept: Vec<f64> = misfit
+        .iter()
+        .zip(unmoved.iter())
+        .filter(|(m, &u)| u && m.is_finite())
+        .map(|(m, _)| *m)
+        .collect();
+    if kept.is_empty() {
+        return 0;
+    }
+    let mid = kept.len() / 2;
+    let median = *kept.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1;
+    let threshold = (REREAD_FACTOR * median).max(floor);
+    let mut count = 0;
+    for (v, (u, m)) in unmoved.iter_mut().zip(misfit).enumerate() {
+        if *u && *m > threshold && !proven.is_some_and(|p| p[v]) {
+            *u = false;
+            count += 1;
+        }
+    }
+    count
+}
+
 /// What [`missed_spikes`] read.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MissedSpikes {
@@ -352,6 +429,13 @@ impl MissedSpikes {
     pub fn keep(&self) -> bool {
         self.share < MISSED_SPIKE_SHARE
             || self.share < MISSED_SPIKE_SHARE_MAX && self.change < MISSED_CHANGE_MAX
+    }
+
+    /// Whether the vertices are kept although the output put back over
+    /// [`MISSED_SPIKE_SHARE`] of them alone: more were moved than the candidates took, and
+    /// the kept ones are read again ([`REREAD_ROUNDS`]).
+    pub fn dense(&self) -> bool {
+        self.keep() && self.share >= MISSED_SPIKE_SHARE
     }
 }
 

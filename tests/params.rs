@@ -1993,3 +1993,81 @@ fn a_curved_restart_that_moves_the_surface_too_far_searches_its_r_down() {
         "{searched:.2}° vs the input's {before:.2}°"
     );
 }
+
+#[test]
+fn a_rereading_takes_for_moved_the_kept_vertices_far_off_the_planes_and_over_the_floor() {
+    // Nine kept vertices misfit by 1 and one by 10; one more kept by 4; the median of the
+    // kept is 1, so the threshold is 3 (or the floor where higher).
+    let mut misfit = vec![1.0; 9];
+    misfit.extend([10.0, 4.0, 50.0]);
+    let base = {
+        let mut u = vec![true; 11];
+        u.push(false); // already taken for moved: not counted, not read
+        u
+    };
+    let mut unmoved = base.clone();
+    assert_eq!(params::reread_moved(&misfit, &mut unmoved, None, 0.0), 2);
+    assert!(!unmoved[9] && !unmoved[10] && unmoved[..9].iter().all(|&u| u));
+    // A floor over 4 leaves the vertex at 4 kept.
+    let mut unmoved = base.clone();
+    assert_eq!(params::reread_moved(&misfit, &mut unmoved, None, 5.0), 1);
+    assert!(unmoved[10] && !unmoved[9]);
+    // A vertex the input proves unmoved stays kept whatever its misfit.
+    let mut proven = vec![false; 12];
+    proven[9] = true;
+    let mut unmoved = base.clone();
+    assert_eq!(
+        params::reread_moved(&misfit, &mut unmoved, Some(&proven), 0.0),
+        1
+    );
+    assert!(unmoved[9] && !unmoved[10]);
+    // Nothing kept: nothing read.
+    let mut none = vec![false; 12];
+    assert_eq!(params::reread_moved(&misfit, &mut none, None, 0.0), 0);
+}
+
+#[test]
+fn where_more_were_moved_than_taken_the_kept_vertices_are_read_again_and_the_output_is_better() {
+    // A cone of 1.1k vertices (`generate cone --n 12`) with 20% of them moved by σ = 0.3
+    // (seed 11, as `generate-set` makes it): it reads spiky, and the output puts back 1.09%
+    // of the vertices taken for unmoved alone, over the 1.05% chance gives, while the
+    // output's change is mostly elsewhere: the unmoved ones are kept, and read again.
+    let clean = generate::cone(1.0 / 12.0);
+    let input = add_noise(
+        &clean,
+        &NoiseOptions {
+            sigma: 0.3,
+            mode: NoiseMode::Impulsive,
+            fraction: 0.2,
+            seed: 11,
+        },
+    )
+    .expect("noise");
+    let problem = Problem::new(&input, "cone").expect("problem");
+    assert!(problem.estimate.spiky, "{:?}", problem.estimate);
+    let reread = run_default(&problem);
+    let r = &reread.report;
+    let missed = r.missed_spikes.expect("read");
+    assert!(missed >= params::MISSED_SPIKE_SHARE, "{r:?}");
+    let more = r.reread_moved.expect("read again");
+    let kept = r.impulse_kept.expect("kept");
+    assert!(more > 0, "{r:?}");
+    let opts = tvdenoise::denoise::DenoiseOptions {
+        holdout: false,
+        reread_kept: false,
+        ..Default::default()
+    };
+    let once = tvdenoise::denoise::run(&problem, &opts, None, &mut |_| {}).expect("run");
+    assert!(once.report.reread_moved.is_none(), "{:?}", once.report);
+    // The vertices read again were kept once: the second keep holds fewer by them.
+    assert_eq!(once.report.impulse_kept, Some(kept + more));
+    let (after, before) = (
+        msae_deg(reread, &input, &clean),
+        msae_deg(once, &input, &clean),
+    );
+    eprintln!(
+        "cone, 20% moved: kept once {before:.3}°, read again ({more} more moved) {after:.3}°"
+    );
+    // Measured 1.557° kept once, 1.074° read again (input 7.54°).
+    assert!(after < 0.8 * before, "{before:.3}° -> {after:.3}°");
+}

@@ -619,11 +619,18 @@ fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
             };
             match kept {
                 Some(kept) => out.push(format!(
-                    "single vertices stand off the surface ({:.2}% spikes{by_kurtosis}): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, {})",
+                    "single vertices stand off the surface ({:.2}% spikes{by_kurtosis}): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, {}){}",
                     100.0 * spikes,
                     r.n_vertices,
                     100.0 * missed,
-                    missed_reading(missed, r.missed_change)
+                    missed_reading(missed, r.missed_change),
+                    match r.reread_moved {
+                        Some(more) => format!(
+                            "; more were moved than taken, so the kept ones were read again against the filtered normals' planes, up to {} times, and {more} more taken for moved",
+                            tvdenoise::params::REREAD_ROUNDS
+                        ),
+                        None => String::new(),
+                    }
                 )),
                 None => out.push(format!(
                     "single vertices stand off the surface ({:.2}% spikes{by_kurtosis}), but the output put back {:.2}% of those taken for unmoved alone (over {}%): more were moved, and every vertex keeps its output position",
