@@ -111,11 +111,12 @@ pub struct DenoiseOptions {
     /// only, on CAD shapes without flat planes: [`crate::holdout::checks`]), where it costs
     /// three to nine more runs per held-out mesh. On by default.
     pub holdout: bool,
-    /// Where a spiky input's unmoved vertices are kept but the output put back more of them
-    /// alone than chance gives ([`crate::params::MissedSpikes::dense`]: dense impulses), read
-    /// the kept ones again against the filtered normals' planes, and fit those found moved
-    /// too ([`crate::params::REREAD_ROUNDS`]; not in the paper). On by default; the hold-out
-    /// check's candidates run without it, so that it compares α and r alone.
+    /// Where the output of a spiky input put back from 0.8% to 2% of the vertices taken for
+    /// unmoved alone ([`crate::params::MissedSpikes::dense`]: dense impulses), keep them and
+    /// read the kept ones again against the filtered normals' planes, fitting those found
+    /// moved too ([`crate::params::REREAD_ROUNDS`]; not in the paper). Off, they are kept by
+    /// [`crate::params::MissedSpikes::keep`] alone, and not read again. On by default; the
+    /// hold-out check's candidates run without it, so that it compares α and r alone.
     pub reread_kept: bool,
 }
 
@@ -1100,8 +1101,8 @@ fn run_rule(
             crate::params::missed_spikes(&problem.topology, &problem.faces, &displacement, moved);
         report.missed_spikes = Some(check.share);
         report.missed_change = Some(check.change);
-        if check.keep() {
-            let dense = opts.reread_kept && check.dense();
+        let dense = opts.reread_kept && check.dense();
+        if check.keep() || dense {
             let mut unmoved = with_exact(check.unmoved);
             let mut kept = keep_unmoved(problem, &normals, &mut positions, &unmoved);
             if dense {

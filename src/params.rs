@@ -332,12 +332,12 @@ pub const MISSED_SPIKE_SHARE_MAX: f64 = 0.02;
 /// See [`MISSED_SPIKE_SHARE_MAX`].
 pub const MISSED_CHANGE_MAX: f64 = 0.075;
 
-/// Where a spiky input's unmoved vertices are kept although the output put back over
-/// [`MISSED_SPIKE_SHARE`] of them alone ([`MissedSpikes::dense`]), more vertices were moved
-/// than the candidates took: with 20–30% of the vertices moved, a moved vertex's umbrella
-/// offset is read against neighbours of which a third are moved too, and the median it is
-/// measured by grows with them. Once the moved ones the candidates found are fitted, the
-/// kept vertices are read again, this many times, against the planes of their faces'
+/// Where the output put back from [`REREAD_SHARE`] to [`MISSED_SPIKE_SHARE_MAX`] of a spiky
+/// input's vertices taken for unmoved alone ([`MissedSpikes::dense`]), more vertices were
+/// moved than the candidates took: with 20–30% of the vertices moved, a moved vertex's
+/// umbrella offset is read against neighbours of which a third are moved too, and the median
+/// it is measured by grows with them. Once the moved ones the candidates found are fitted,
+/// the kept vertices are read again, this many times, against the planes of their faces'
 /// filtered normals ([`plane_misfit`], [`reread_moved`]), and those found moved are fitted
 /// too. Measured with 30% of the vertices moved by σ = 0.5, where the candidates had left 704
 /// of the cow's 871 moved vertices at their input positions and 1,124 of bunny10k's 1,515
@@ -347,6 +347,17 @@ pub const MISSED_CHANGE_MAX: f64 = 0.075;
 /// 5.88°). More rounds erode the detail: each fitted vertex leaves its kept neighbours
 /// standing off the smoother planes.
 pub const REREAD_ROUNDS: usize = 2;
+/// From this share of the vertices taken for unmoved that the output put back alone
+/// ([`MissedSpikes::share`]) up to [`MISSED_SPIKE_SHARE_MAX`], a spiky input's unmoved
+/// vertices are kept and read again ([`REREAD_ROUNDS`]), where [`MissedSpikes::keep`] alone
+/// would leave them between [`MISSED_SPIKE_SHARE`] and that bound. Under it, reading again
+/// takes a detailed surface's own bends for impulses: with 5% of the vertices moved, the cow
+/// went 3.82° → 6.59° and bunnyfull 1.08° → 2.44° (shares 0.34% and 0.06%); with 20% moved
+/// by σ = 0.3, bone, the cow and the two bunnies read 0.51–0.65%. At 1.05% the cow with 30% moved (1.10%)
+/// read again at the default's α and r and not at α or r ± 5% (0.93%, 1.03%): 14.67° against
+/// 18.5°; from 0.8% all five read again (14.55–14.71°).
+pub const REREAD_SHARE: f64 = 0.008;
+
 /// In a re-reading ([`reread_moved`]), a kept vertex is taken for moved where its
 /// [`plane_misfit`] is over this many times the kept vertices' median, and over the noise
 /// level the input reads (its height-noise median in lengths). Measured (see
@@ -431,11 +442,12 @@ impl MissedSpikes {
             || self.share < MISSED_SPIKE_SHARE_MAX && self.change < MISSED_CHANGE_MAX
     }
 
-    /// Whether the vertices are kept although the output put back over
-    /// [`MISSED_SPIKE_SHARE`] of them alone: more were moved than the candidates took, and
-    /// the kept ones are read again ([`REREAD_ROUNDS`]).
+    /// Whether the output put back from [`REREAD_SHARE`] to [`MISSED_SPIKE_SHARE_MAX`] of
+    /// the vertices taken for unmoved alone: more were moved than the candidates took, but
+    /// not so many that the rest cannot be read. Then the vertices are kept (whatever
+    /// [`MissedSpikes::keep`] says) and the kept ones read again ([`REREAD_ROUNDS`]).
     pub fn dense(&self) -> bool {
-        self.keep() && self.share >= MISSED_SPIKE_SHARE
+        self.share >= REREAD_SHARE && self.share < MISSED_SPIKE_SHARE_MAX
     }
 }
 

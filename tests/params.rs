@@ -1625,33 +1625,62 @@ fn single_vertices_off_a_bumpy_surface_read_as_plain_are_kept_where_they_were() 
     // 1.86° with the moved vertices fitted to the kept ones (2.08° before the fit).
     assert!(after < 0.56 * before, "{before:.3}° -> {after:.3}°");
 
-    // 30% moved: the output puts back many single vertices the candidates missed, so keeping
-    // the others would keep the noise; nothing is kept, and the output is still the better.
+    // 30% moved: the output puts back many single vertices the candidates missed (1.30% of
+    // them, against under 1.05% by chance), and most of the output's change is there: kept
+    // as they were, the others would keep the noise. Without reading them again, nothing is
+    // kept: the noise is dense, and all passes run again at half of α and r, better than at
+    // the α and r it would have kept.
     let input = noisy(&clean, 0.5, NoiseMode::Impulsive, 0.3);
     let problem = Problem::new(&input, "bumpy").expect("problem");
     assert!(problem.estimate.spiky, "{:?}", problem.estimate);
-    let default = run_default(&problem);
-    let missed = default.report.missed_spikes.expect("read");
+    let opts = tvdenoise::denoise::DenoiseOptions {
+        holdout: false,
+        reread_kept: false,
+        ..Default::default()
+    };
+    let left = tvdenoise::denoise::run(&problem, &opts, None, &mut |_| {}).expect("run");
+    let missed = left.report.missed_spikes.expect("read");
     assert!(
-        missed > params::MISSED_SPIKE_SHARE && default.report.impulse_kept.is_none(),
+        missed > params::MISSED_SPIKE_SHARE
+            && missed < params::MISSED_SPIKE_SHARE_MAX
+            && left.report.impulse_kept.is_none(),
         "{:?}",
-        default.report
+        left.report
     );
-    // So the noise is dense, and all passes ran again at half of α and r: better than at
-    // the α and r it would have kept.
-    let r = &default.report;
+    let r = &left.report;
     assert!(r.dense_impulse_restart, "{r:?}");
     let f = params::DENSE_IMPULSE_FACTOR;
     let (alpha, r_dense) = (r.alpha, r.r);
     let before = msae_deg_of(&input, &clean);
-    let after = msae_deg(default, &input, &clean);
-    let undense = msae_deg(run_at(&problem, alpha / f, r_dense / f), &input, &clean);
-    eprintln!(
-        "bumpy sphere, 30% moved: input {before:.3}°, output {after:.3}° (missed {missed:.4}), \
-         at twice α and r {undense:.3}°"
+    let restarted = msae_deg(left, &input, &clean);
+    let at = tvdenoise::denoise::DenoiseOptions {
+        alpha: Some(alpha / f),
+        r: Some(r_dense / f),
+        reread_kept: false,
+        ..Default::default()
+    };
+    let undense = tvdenoise::denoise::run(&problem, &at, None, &mut |_| {}).expect("run");
+    let undense = msae_deg(undense, &input, &clean);
+    // By default the kept ones are read again against the filtered normals' planes, those
+    // standing off them fitted too, and the unmoved rest kept: better than the restart.
+    let default = run_default(&problem);
+    let d = &default.report;
+    assert!(
+        d.reread_moved.is_some_and(|n| n > 0)
+            && d.impulse_kept.is_some()
+            && !d.dense_impulse_restart,
+        "{d:?}"
     );
-    assert!(after < 0.7 * before, "{before:.3}° -> {after:.3}°");
-    assert!(after < 0.98 * undense, "{after:.3}° against {undense:.3}°");
+    let after = msae_deg(default, &input, &clean);
+    eprintln!(
+        "bumpy sphere, 30% moved: input {before:.3}°, read again {after:.3}°, dense restart {restarted:.3}° (missed {missed:.4}), at twice α and r {undense:.3}°"
+    );
+    assert!(
+        restarted < 0.98 * undense,
+        "{restarted:.3}° against {undense:.3}°"
+    );
+    // Measured 6.96° read again, 9.95° restarted (input 19.21°).
+    assert!(after < 0.8 * restarted, "{restarted:.3}° -> {after:.3}°");
 
     // Gaussian noise, even below the bumps' scale, has no spikes.
     for (sigma, mode) in [(0.05, NoiseMode::Normal), (0.2, NoiseMode::Isotropic)] {

@@ -623,10 +623,17 @@ fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
                     100.0 * spikes,
                     r.n_vertices,
                     100.0 * missed,
-                    missed_reading(missed, r.missed_change),
+                    match r.reread_moved {
+                        Some(_) => format!(
+                            "from {}% to {}%: more were moved than taken",
+                            100.0 * tvdenoise::params::REREAD_SHARE,
+                            100.0 * tvdenoise::params::MISSED_SPIKE_SHARE_MAX
+                        ),
+                        None => missed_reading(missed, r.missed_change),
+                    },
                     match r.reread_moved {
                         Some(more) => format!(
-                            "; more were moved than taken, so the kept ones were read again against the filtered normals' planes, up to {} times, and {more} more taken for moved",
+                            "; so the kept ones were read again against the filtered normals' planes, up to {} times, and {more} more taken for moved",
                             tvdenoise::params::REREAD_ROUNDS
                         ),
                         None => String::new(),
