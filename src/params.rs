@@ -353,9 +353,9 @@ pub const REREAD_ROUNDS: usize = 2;
 /// would leave them between [`MISSED_SPIKE_SHARE`] and that bound. Under it, reading again
 /// takes a detailed surface's own bends for impulses: with 5% of the vertices moved, the cow
 /// went 3.82° → 6.59° and bunnyfull 1.08° → 2.44° (shares 0.34% and 0.06%); with 20% moved
-/// by σ = 0.3, bone, the cow and the two bunnies read 0.51–0.65%. At 1.05% the cow with 30% moved (1.10%)
-/// read again at the default's α and r and not at α or r ± 5% (0.93%, 1.03%): 14.67° against
-/// 18.5°; from 0.8% all five read again (14.55–14.71°).
+/// by σ = 0.3, bone, the cow and the two bunnies read 0.51–0.65%. From 1.05% the cow with 30%
+/// moved (1.10%) read again at the default's α and r and not at α or r ± 5% (0.93%, 1.03%):
+/// 14.67° against 18.5°; from 0.8% all five read again (14.55–14.71°).
 pub const REREAD_SHARE: f64 = 0.008;
 
 /// In a re-reading ([`reread_moved`]), a kept vertex is taken for moved where its
@@ -407,9 +407,7 @@ pub fn reread_moved(
     if kept.is_empty() {
         return 0;
     }
-    let mid = kept.len() / 2;
-    let median = *kept.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1;
-    let threshold = (REREAD_FACTOR * median).max(floor);
+    let threshold = (REREAD_FACTOR * median_and_rms(&mut kept).0).max(floor);
     let mut count = 0;
     for (v, (u, m)) in unmoved.iter_mut().zip(misfit).enumerate() {
         if *u && *m > threshold && !proven.is_some_and(|p| p[v]) {
