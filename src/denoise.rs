@@ -114,7 +114,10 @@ pub struct DenoiseOptions {
     /// Where the output of a spiky input put back from 0.8% to 2% of the vertices taken for
     /// unmoved alone ([`crate::params::MissedSpikes::dense`]: dense impulses), keep them and
     /// read the kept ones again against the filtered normals' planes, fitting those found
-    /// moved too ([`crate::params::REREAD_ROUNDS`]; not in the paper). Off, they are kept by
+    /// moved too ([`crate::params::REREAD_ROUNDS`]; not in the paper); where it put back under
+    /// 0.4% ([`crate::params::MissedSpikes::sparse`]: sparse impulses), read the candidates
+    /// again at their input positions and put back those that fit as their kept neighbours do
+    /// ([`crate::params::put_back_unmoved`]). Off, the vertices are kept by
     /// [`crate::params::MissedSpikes::keep`] alone, and not read again. On by default; the
     /// hold-out check's candidates run without it, so that it compares α and r alone.
     pub reread_kept: bool,
@@ -525,6 +528,10 @@ pub struct DenoiseReport {
     /// [`DenoiseOptions::reread_kept`]): how many of them the re-readings took for moved
     /// ([`crate::params::reread_moved`]) and fitted with the others.
     pub reread_moved: Option<usize>,
+    /// Where the candidates were read again ([`crate::params::MissedSpikes::sparse`],
+    /// [`DenoiseOptions::reread_kept`]): how many of them were put back at their input
+    /// positions ([`crate::params::put_back_unmoved`]).
+    pub put_back: Option<usize>,
     /// Where the input read plain under Gaussian noise on a smooth shape: the first output's
     /// [`crate::params::detail_displacement`] and the noise's own at that scale (the target of
     /// [`DenoiseReport::displacements`] times [`crate::params::white_noise_detail_share`]);
@@ -1102,6 +1109,9 @@ fn run_rule(
         report.missed_spikes = Some(check.share);
         report.missed_change = Some(check.change);
         let dense = opts.reread_kept && check.dense();
+        let sparse = opts.reread_kept
+            && check.sparse()
+            && problem.topology.n_vertices >= crate::params::PUT_BACK_MIN_VERTICES;
         if check.keep() || dense {
             let mut unmoved = with_exact(check.unmoved);
             let mut kept = keep_unmoved(problem, &normals, &mut positions, &unmoved);
@@ -1128,6 +1138,40 @@ fn run_rule(
                     kept = keep_unmoved(problem, &normals, &mut positions, &unmoved);
                 }
                 report.reread_moved = Some(more);
+            }
+            if sparse {
+                // Sparse impulses: the candidates are read again at their input positions
+                // against the filtered normals' planes, and those that fit as their kept
+                // neighbours do are put back (a bend's unmoved vertices, taken for moved).
+                let fitted = crate::params::plane_misfit(
+                    &problem.topology,
+                    &problem.faces,
+                    &normals,
+                    &positions,
+                );
+                let mut at_input = positions.clone();
+                for ((p, p0), &u) in at_input.iter_mut().zip(&problem.positions).zip(&unmoved) {
+                    if !u {
+                        *p = *p0;
+                    }
+                }
+                let at_input = crate::params::plane_misfit(
+                    &problem.topology,
+                    &problem.faces,
+                    &normals,
+                    &at_input,
+                );
+                let n = crate::params::put_back_unmoved(
+                    &problem.topology,
+                    &problem.faces,
+                    &fitted,
+                    &at_input,
+                    &mut unmoved,
+                );
+                if n > 0 {
+                    kept = keep_unmoved(problem, &normals, &mut positions, &unmoved);
+                }
+                report.put_back = Some(n);
             }
             report.impulse_kept = Some(kept);
         } else if opts.alpha.is_none()

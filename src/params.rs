@@ -418,6 +418,71 @@ pub fn reread_moved(
     count
 }
 
+/// Under this share of the vertices taken for unmoved that the output put back alone
+/// ([`MissedSpikes::share`], [`MissedSpikes::sparse`]), the candidates missed few moved
+/// vertices, and many of those they took are unmoved vertices at the surface's own bends and
+/// tips, whose detrended offsets stand out like a spike's: with 5% of the vertices moved, 74
+/// of the cow's 145 candidates (pymeshlab's meshes, README "Parameters"). Fitted, such a
+/// vertex erodes its feature: with them known and kept, the cow came out at 2.33° against
+/// 3.82°. Once the candidates are fitted, each is read again at its input position against
+/// the filtered normals' planes, and put back where it stands off them no more than its kept
+/// neighbours stand off theirs ([`put_back_unmoved`]). Measured on the 20 inputs of 5
+/// pymeshlab meshes under impulsive noise (5–30% moved): the shares were 0.06–0.34% with 5%
+/// moved, 0.16–0.45% with 10% and 0.17–0.65% with 20%. Put back wherever vertices are kept
+/// (at 3 times the neighbours' median), the cow with 10% moved (0.45%) went 5.96° → 6.13°
+/// and the four with 20% moved that are kept 0.6–3.8% worse; under 0.4%, the cow with 5%
+/// moved went 3.82° → 3.36°, bunny10k 2.02° → 1.89°, the airplane 1.32° → 1.02°.
+pub const PUT_BACK_SHARE: f64 = 0.004;
+/// A candidate is put back ([`put_back_unmoved`]) where its misfit at its input position is
+/// at most this many times its kept neighbours' median misfit. Measured at 2 / 2.5 / 3: over
+/// the 20 impulsive pymeshlab inputs, geometric means 0.970 / 0.956 / 0.949 of the outputs
+/// before; over 22 generated inputs of 1,000 vertices or more that it changed, 0.906 / 0.898
+/// / 0.876, with 4 / 8 / 9 of them worse (a 1.4k-vertex torus with 5% moved 0.237° → 0.276°
+/// / 0.309° / 0.310°). The larger factors put back more of the moved vertices whose move
+/// was small against the surface's bend: 2, for the fewest worse.
+pub const PUT_BACK_FACTOR: f64 = 2.0;
+/// Candidates are put back ([`PUT_BACK_SHARE`]) on meshes of this many vertices or more:
+/// under it the share is read on too few vertices. Of the 30 inputs under 1,000 vertices it
+/// changed (21 generated, 4 pyvista, 5 UV spheres), 18 came out worse (a 360-vertex torus
+/// with 30% moved 12.02° → 14.59°, at 3 times the neighbours' median).
+pub const PUT_BACK_MIN_VERTICES: usize = COARSE_VERTICES;
+
+/// The candidates of a spiky input put back at their input positions ([`PUT_BACK_SHARE`]):
+/// those of `unmoved` not taken for unmoved whose misfit at their input position
+/// (`input_misfit`: [`plane_misfit`] with every candidate at its input position and the
+/// others where the fit left them) is at most [`PUT_BACK_FACTOR`] times the median of
+/// `fitted_misfit` (the misfit of the fitted positions) over their neighbours taken for
+/// unmoved. Read against the neighbours, not against all the kept vertices: the filtered
+/// normals are least exact at a bend, and the kept vertices there stand off them too. A
+/// candidate with no neighbour taken for unmoved stays a candidate. Returns how many were put
+/// back; the decisions are all read on `unmoved` as it was given.
+pub fn put_back_unmoved(
+    topo: &Topology,
+    faces: &[[u32; 3]],
+    fitted_misfit: &[f64],
+    input_misfit: &[f64],
+    unmoved: &mut [bool],
+) -> usize {
+    use rayon::prelude::*;
+    let back: Vec<usize> = (0..unmoved.len())
+        .into_par_iter()
+        .filter(|&v| !unmoved[v] && input_misfit[v].is_finite())
+        .filter(|&v| {
+            let mut around: Vec<f64> = ring(topo, faces, v)
+                .into_iter()
+                .map(|w| w as usize)
+                .filter(|&w| unmoved[w] && fitted_misfit[w].is_finite())
+                .map(|w| fitted_misfit[w])
+                .collect();
+            !around.is_empty() && input_misfit[v] <= PUT_BACK_FACTOR * median_and_rms(&mut around).0
+        })
+        .collect();
+    for &v in &back {
+        unmoved[v] = true;
+    }
+    back.len()
+}
+
 /// What [`missed_spikes`] read.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MissedSpikes {
@@ -446,6 +511,13 @@ impl MissedSpikes {
     /// [`MissedSpikes::keep`] says) and the kept ones read again ([`REREAD_ROUNDS`]).
     pub fn dense(&self) -> bool {
         self.share >= REREAD_SHARE && self.share < MISSED_SPIKE_SHARE_MAX
+    }
+
+    /// Whether the output put back under [`PUT_BACK_SHARE`] of the vertices taken for unmoved
+    /// alone: the candidates missed few, and those that fit as their kept neighbours do are
+    /// put back ([`put_back_unmoved`]).
+    pub fn sparse(&self) -> bool {
+        self.share < PUT_BACK_SHARE
     }
 }
 

@@ -2057,6 +2057,81 @@ fn a_rereading_takes_for_moved_the_kept_vertices_far_off_the_planes_and_over_the
 }
 
 #[test]
+fn a_candidate_is_put_back_where_it_fits_the_planes_as_its_kept_neighbours_do() {
+    // A hexagonal fan: the centre 0 is a candidate, its ring 1..=6 is kept with fitted
+    // misfits 1, 1, 1, 2, 2, 2 (median 2, so the bound is `PUT_BACK_FACTOR` × 2).
+    let faces: Vec<[u32; 3]> = (0..6).map(|k| [0, 1 + k, 1 + (k + 1) % 6]).collect();
+    let topo = tvdenoise::topology::Topology::new(7, &faces);
+    let fitted = [0.0, 1.0, 1.0, 1.0, 2.0, 2.0, 2.0];
+    let base: Vec<bool> = (0..7).map(|v| v != 0).collect();
+    let put_back = |at_input: f64, unmoved: &mut Vec<bool>| {
+        let mut input = [0.5; 7];
+        input[0] = at_input;
+        params::put_back_unmoved(&topo, &faces, &fitted, &input, unmoved)
+    };
+    let bound = params::PUT_BACK_FACTOR * 2.0;
+    let mut unmoved = base.clone();
+    assert_eq!(put_back(0.99 * bound, &mut unmoved), 1);
+    assert!(unmoved.iter().all(|&u| u));
+    let mut unmoved = base.clone();
+    assert_eq!(put_back(1.01 * bound, &mut unmoved), 0);
+    assert_eq!(unmoved, base);
+    // A misfit not read stays a candidate.
+    let mut unmoved = base.clone();
+    assert_eq!(put_back(f64::NAN, &mut unmoved), 0);
+    // Neighbours that are candidates too are no measure: nothing is put back, whatever fits.
+    let mut none = vec![false; 7];
+    assert_eq!(put_back(0.0, &mut none), 0);
+    assert!(none.iter().all(|&u| !u));
+}
+
+#[test]
+fn where_few_were_missed_the_candidates_that_fit_the_planes_are_put_back_and_the_output_is_better()
+{
+    // A lens of 1k vertices (`generate lens --n 12`) with 5% of them moved by σ = 0.5 (seed
+    // 11, as `generate-set` makes it): its two sharp rims read as spikes to the candidates,
+    // and the output puts back few of the vertices taken for unmoved alone.
+    let clean = generate::lens(1.0 / 12.0);
+    assert!(clean.n_vertices() >= params::PUT_BACK_MIN_VERTICES);
+    let input = add_noise(
+        &clean,
+        &NoiseOptions {
+            sigma: 0.5,
+            mode: NoiseMode::Impulsive,
+            fraction: 0.05,
+            seed: 11,
+        },
+    )
+    .expect("noise");
+    let problem = Problem::new(&input, "lens").expect("problem");
+    assert!(problem.estimate.spiky, "{:?}", problem.estimate);
+    let put = run_default(&problem);
+    let r = &put.report;
+    assert!(
+        r.missed_spikes.expect("read") < params::PUT_BACK_SHARE,
+        "{r:?}"
+    );
+    let back = r.put_back.expect("put back");
+    let kept = r.impulse_kept.expect("kept");
+    assert!(back > 0, "{r:?}");
+    let opts = tvdenoise::denoise::DenoiseOptions {
+        holdout: false,
+        reread_kept: false,
+        ..Default::default()
+    };
+    let once = tvdenoise::denoise::run(&problem, &opts, None, &mut |_| {}).expect("run");
+    assert!(once.report.put_back.is_none(), "{:?}", once.report);
+    // Those put back were fitted before: the keep holds more by them.
+    assert_eq!(once.report.impulse_kept, Some(kept - back));
+    let (after, before) = (
+        msae_deg(put, &input, &clean),
+        msae_deg(once, &input, &clean),
+    );
+    eprintln!("lens, 5% moved: fitted {before:.3}°, {back} put back {after:.3}°");
+    assert!(after < 0.8 * before, "{before:.3}° -> {after:.3}°");
+}
+
+#[test]
 fn where_more_were_moved_than_taken_the_kept_vertices_are_read_again_and_the_output_is_better() {
     // A cone of 1.1k vertices (`generate cone --n 12`) with 20% of them moved by σ = 0.3
     // (seed 11, as `generate-set` makes it): it reads spiky, and the output puts back 1.09%

@@ -619,7 +619,7 @@ fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
             };
             match kept {
                 Some(kept) => out.push(format!(
-                    "single vertices stand off the surface ({:.2}% spikes{by_kurtosis}): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, {}){}",
+                    "single vertices stand off the surface ({:.2}% spikes{by_kurtosis}): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, {}){}{}",
                     100.0 * spikes,
                     r.n_vertices,
                     100.0 * missed,
@@ -635,6 +635,13 @@ fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
                         Some(more) => format!(
                             "; so the kept ones were read again against the filtered normals' planes, up to {} times, and {more} more taken for moved",
                             tvdenoise::params::REREAD_ROUNDS
+                        ),
+                        None => String::new(),
+                    },
+                    match r.put_back {
+                        Some(back) => format!(
+                            "; under {}% the candidates missed few, so each was read again at its input position against the filtered normals' planes, and {back} that fit them as their kept neighbours do were put back",
+                            100.0 * tvdenoise::params::PUT_BACK_SHARE
                         ),
                         None => String::new(),
                     }
