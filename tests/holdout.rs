@@ -348,7 +348,8 @@ fn under_impulsive_noise_the_held_out_vertices_faces_choose_better_than_their_po
 fn a_cad_shape_without_flat_planes_is_checked_under_impulsive_noise_over_r_only() {
     // A lens of 2k faces (two caps meeting at a sharp rim), 10% moved by σ = 0.5: a CAD shape
     // whose rule's output reads no planes. The check keeps the rule's α and takes r / 16
-    // (0.89°; the rule 2.06°).
+    // (0.813°; the rule 0.932°, and 2.06° / 0.89° before the candidates that fit the filtered
+    // planes were put back at their input positions, `params::put_back_unmoved`).
     let clean = generate::lens(1.0 / 12.0);
     let input = noisy(&clean, 0.5, NoiseMode::Impulsive, 0.1, 37);
     let problem = Problem::new(&input, "lens").expect("prepare");
@@ -372,7 +373,7 @@ fn a_cad_shape_without_flat_planes_is_checked_under_impulsive_noise_over_r_only(
         msae_deg(checked, &input, &clean),
     );
     eprintln!("lens, 10% moved: rule {a:.3}°, checked {b:.3}°");
-    assert!(b < 0.7 * a, "checked {b:.3}° against the rule's {a:.3}°");
+    assert!(b < 0.9 * a, "checked {b:.3}° against the rule's {a:.3}°");
 }
 
 #[test]

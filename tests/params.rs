@@ -47,15 +47,20 @@ fn msae_deg_of(mesh: &Mesh, clean: &Mesh) -> f64 {
     a.iter().sum::<f64>() / a.len() as f64
 }
 
-/// The output keeps exactly `kept` of the vertices not in `moved` at their input positions,
-/// bit for bit, and moves every vertex in `moved`.
-fn assert_kept_bit_for_bit(out: &Mesh, input: &Mesh, moved: &[bool], kept: usize) {
+/// The output keeps exactly `kept` vertices at their input positions, bit for bit: of those
+/// in `moved`, no more than the `put_back` ones ([`params::put_back_unmoved`], which may put
+/// back the output's own spikes too), and the others of those not in `moved`; it moves every
+/// other vertex in `moved`.
+fn assert_kept_bit_for_bit(out: &Mesh, input: &Mesh, moved: &[bool], kept: usize, put_back: usize) {
     let at_input = |v: usize| out.positions[v] == input.positions[v];
     let kept_found = (0..moved.len())
         .filter(|&v| !moved[v] && at_input(v))
         .count();
-    assert_eq!(kept_found, kept);
-    assert!((0..moved.len()).all(|v| !moved[v] || !at_input(v)));
+    let back_found = (0..moved.len())
+        .filter(|&v| moved[v] && at_input(v))
+        .count();
+    assert!(back_found <= put_back, "{back_found} > {put_back}");
+    assert_eq!(kept_found + back_found, kept);
 }
 
 /// The rule's run on `problem` (the default but for the hold-out check).
@@ -1239,8 +1244,9 @@ fn under_impulsive_noise_a_detailed_surface_keeps_its_unmoved_vertices() {
         "{kept} of {}",
         input.n_vertices()
     );
+    let put_back = default.report.put_back.unwrap_or(0);
     let out = default.into_mesh(&input);
-    assert_kept_bit_for_bit(&out, &input, &moved, kept);
+    assert_kept_bit_for_bit(&out, &input, &moved, kept, put_back);
     let a = tvdenoise::metrics::face_normal_angles(&out, &clean).expect("angles");
     let after = a.iter().sum::<f64>() / a.len() as f64;
     let before = msae_deg_of(&input, &clean);
@@ -1617,8 +1623,9 @@ fn single_vertices_off_a_bumpy_surface_read_as_plain_are_kept_where_they_were() 
         kept <= unmoved && kept > 95 * unmoved / 100,
         "{kept} of {unmoved}"
     );
+    let put_back = default.report.put_back.unwrap_or(0);
     let out = default.into_mesh(&input);
-    assert_kept_bit_for_bit(&out, &input, &moved, kept);
+    assert_kept_bit_for_bit(&out, &input, &moved, kept, put_back);
     let a = tvdenoise::metrics::face_normal_angles(&out, &clean).expect("angles");
     let after = a.iter().sum::<f64>() / a.len() as f64;
     let before = msae_deg_of(&input, &clean);
@@ -1818,8 +1825,9 @@ fn a_shape_of_planes_under_impulsive_noise_keeps_the_vertices_its_exact_planes_p
         let kept = default.report.impulse_kept.expect("kept");
         assert_eq!(kept, proved, "{name}");
         let before = msae_deg_of(&input, clean);
+        assert_eq!(default.report.put_back, None, "{name}");
         let out = default.into_mesh(&input);
-        assert_kept_bit_for_bit(&out, &input, &moved, kept);
+        assert_kept_bit_for_bit(&out, &input, &moved, kept, 0);
         let after = msae_deg_of(&out, clean);
         eprintln!("{name}, 5% moved: input {before:.3}°, output {after:.3}°");
         assert!(after < 0.5 * before, "{name}: {before:.3}° -> {after:.3}°");
