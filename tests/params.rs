@@ -74,6 +74,17 @@ fn run_default(problem: &Problem) -> tvdenoise::denoise::Denoised {
     tvdenoise::denoise::run(problem, &opts, None, &mut |_| {}).expect("run")
 }
 
+/// The rule's run as [`run_default`], without reading the kept vertices or the candidates
+/// again (`DenoiseOptions::reread_kept` off).
+fn run_not_read_again(problem: &Problem) -> tvdenoise::denoise::Denoised {
+    let opts = tvdenoise::denoise::DenoiseOptions {
+        holdout: false,
+        reread_kept: false,
+        ..Default::default()
+    };
+    tvdenoise::denoise::run(problem, &opts, None, &mut |_| {}).expect("run")
+}
+
 /// The default run, the hold-out check included.
 fn run_checked(problem: &Problem) -> tvdenoise::denoise::Denoised {
     let opts = tvdenoise::denoise::DenoiseOptions::default();
@@ -1641,12 +1652,7 @@ fn single_vertices_off_a_bumpy_surface_read_as_plain_are_kept_where_they_were() 
     let input = noisy(&clean, 0.5, NoiseMode::Impulsive, 0.3);
     let problem = Problem::new(&input, "bumpy").expect("problem");
     assert!(problem.estimate.spiky, "{:?}", problem.estimate);
-    let opts = tvdenoise::denoise::DenoiseOptions {
-        holdout: false,
-        reread_kept: false,
-        ..Default::default()
-    };
-    let left = tvdenoise::denoise::run(&problem, &opts, None, &mut |_| {}).expect("run");
+    let left = run_not_read_again(&problem);
     let missed = left.report.missed_spikes.expect("read");
     assert!(
         missed > params::MISSED_SPIKE_SHARE
@@ -2101,16 +2107,7 @@ fn where_few_were_missed_the_candidates_that_fit_the_planes_are_put_back_and_the
     // and the output puts back few of the vertices taken for unmoved alone.
     let clean = generate::lens(1.0 / 12.0);
     assert!(clean.n_vertices() >= params::PUT_BACK_MIN_VERTICES);
-    let input = add_noise(
-        &clean,
-        &NoiseOptions {
-            sigma: 0.5,
-            mode: NoiseMode::Impulsive,
-            fraction: 0.05,
-            seed: 11,
-        },
-    )
-    .expect("noise");
+    let input = impulsive(&clean, 0.05, 11);
     let problem = Problem::new(&input, "lens").expect("problem");
     assert!(problem.estimate.spiky, "{:?}", problem.estimate);
     let put = run_default(&problem);
@@ -2122,12 +2119,7 @@ fn where_few_were_missed_the_candidates_that_fit_the_planes_are_put_back_and_the
     let back = r.put_back.expect("put back");
     let kept = r.impulse_kept.expect("kept");
     assert!(back > 0, "{r:?}");
-    let opts = tvdenoise::denoise::DenoiseOptions {
-        holdout: false,
-        reread_kept: false,
-        ..Default::default()
-    };
-    let once = tvdenoise::denoise::run(&problem, &opts, None, &mut |_| {}).expect("run");
+    let once = run_not_read_again(&problem);
     assert!(once.report.put_back.is_none(), "{:?}", once.report);
     // Those put back were fitted before: the keep holds more by them.
     assert_eq!(once.report.impulse_kept, Some(kept - back));
@@ -2165,12 +2157,7 @@ fn where_more_were_moved_than_taken_the_kept_vertices_are_read_again_and_the_out
     let more = r.reread_moved.expect("read again");
     let kept = r.impulse_kept.expect("kept");
     assert!(more > 0, "{r:?}");
-    let opts = tvdenoise::denoise::DenoiseOptions {
-        holdout: false,
-        reread_kept: false,
-        ..Default::default()
-    };
-    let once = tvdenoise::denoise::run(&problem, &opts, None, &mut |_| {}).expect("run");
+    let once = run_not_read_again(&problem);
     assert!(once.report.reread_moved.is_none(), "{:?}", once.report);
     // The vertices read again were kept once: the second keep holds fewer by them.
     assert_eq!(once.report.impulse_kept, Some(kept + more));
