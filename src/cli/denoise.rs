@@ -617,27 +617,27 @@ fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
                 ),
                 _ => String::new(),
             };
+            // What the share says, and what the re-reading of the kept vertices did.
+            let (reading, reread) = match r.reread_moved {
+                Some(more) => (
+                    format!(
+                        "from {}% to {}%: more were moved than taken",
+                        100.0 * tvdenoise::params::REREAD_SHARE,
+                        100.0 * tvdenoise::params::MISSED_SPIKE_SHARE_MAX
+                    ),
+                    format!(
+                        "; so the kept ones were read again against the filtered normals' planes, up to {} times, and {more} more taken for moved",
+                        tvdenoise::params::REREAD_ROUNDS
+                    ),
+                ),
+                None => (missed_reading(missed, r.missed_change), String::new()),
+            };
             match kept {
                 Some(kept) => out.push(format!(
-                    "single vertices stand off the surface ({:.2}% spikes{by_kurtosis}): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, {}){}{}",
+                    "single vertices stand off the surface ({:.2}% spikes{by_kurtosis}): {kept} of {} vertices, taken for unmoved, keep their input positions and the others are fitted to them (the output put back {:.2}% of them alone, {reading}){reread}{}",
                     100.0 * spikes,
                     r.n_vertices,
                     100.0 * missed,
-                    match r.reread_moved {
-                        Some(_) => format!(
-                            "from {}% to {}%: more were moved than taken",
-                            100.0 * tvdenoise::params::REREAD_SHARE,
-                            100.0 * tvdenoise::params::MISSED_SPIKE_SHARE_MAX
-                        ),
-                        None => missed_reading(missed, r.missed_change),
-                    },
-                    match r.reread_moved {
-                        Some(more) => format!(
-                            "; so the kept ones were read again against the filtered normals' planes, up to {} times, and {more} more taken for moved",
-                            tvdenoise::params::REREAD_ROUNDS
-                        ),
-                        None => String::new(),
-                    },
                     match r.put_back {
                         Some(back) => format!(
                             "; under {}% the candidates missed few, so each was read again at its input position against the filtered normals' planes, and {back} that fit them as their kept neighbours do were put back",
