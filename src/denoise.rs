@@ -121,6 +121,12 @@ pub struct DenoiseOptions {
     /// [`crate::params::MissedSpikes::keep`] alone, and not read again. On by default; the
     /// hold-out check's candidates run without it, so that it compares α and r alone.
     pub reread_kept: bool,
+    /// With [`DenoiseOptions::reread_kept`], where the kept vertices were read again (dense
+    /// impulses): filter the normals again from the input's with the faces of three kept
+    /// vertices held at theirs ([`crate::params::HELD_FACE_WEIGHT`]; not in the paper), and
+    /// fit the moved vertices to that field. Off, they are fitted to the first filtering's.
+    /// On by default.
+    pub hold_kept_faces: bool,
 }
 
 impl Default for DenoiseOptions {
@@ -145,6 +151,7 @@ impl Default for DenoiseOptions {
             passes: PASSES,
             holdout: true,
             reread_kept: true,
+            hold_kept_faces: true,
         }
     }
 }
@@ -528,6 +535,10 @@ pub struct DenoiseReport {
     /// [`DenoiseOptions::reread_kept`]): how many of them the re-readings took for moved
     /// ([`crate::params::reread_moved`]) and fitted with the others.
     pub reread_moved: Option<usize>,
+    /// Where the kept vertices were read again: how many faces, all three of their vertices
+    /// kept, the second filtering held at their input normals
+    /// ([`crate::params::HELD_FACE_WEIGHT`]) before the moved vertices were fitted again.
+    pub held_faces: Option<usize>,
     /// Where the candidates were read again ([`crate::params::MissedSpikes::sparse`],
     /// [`DenoiseOptions::reread_kept`]): how many of them were put back at their input
     /// positions ([`crate::params::put_back_unmoved`]).
@@ -1135,9 +1146,25 @@ fn run_rule(
                         break;
                     }
                     more += n;
-                    kept = keep_unmoved(problem, &normals, &mut positions, &unmoved);
+                    keep_unmoved(problem, &normals, &mut positions, &unmoved);
                 }
                 report.reread_moved = Some(more);
+                if opts.hold_kept_faces {
+                    // Then the normals are filtered again with the kept faces held, and the
+                    // moved vertices fitted to that field.
+                    let (held, again) = refilter_held(
+                        problem,
+                        alpha,
+                        r,
+                        &opts_out,
+                        &unmoved,
+                        progress,
+                        &mut report,
+                    )?;
+                    normals = again;
+                    report.held_faces = Some(held);
+                }
+                kept = keep_unmoved(problem, &normals, &mut positions, &unmoved);
             }
             if sparse {
                 // Sparse impulses: the candidates are read again at their input positions
@@ -1541,6 +1568,46 @@ fn keep_unmoved(
         }
     }
     unmoved.iter().filter(|&&u| u).count()
+}
+
+/// Dense impulses' second filtering ([`crate::params::HELD_FACE_WEIGHT`]): Algorithm 1 at α
+/// and r from the input normals, with the fidelity of the faces whose three vertices
+/// `unmoved` keeps raised and the others' lowered ([`crate::params::held_face_weights`]).
+/// Runs on the CPU whatever the backend, as the keeping and re-reading around it do. Returns
+/// how many faces were held and the filtered normals; the iterations and times go to
+/// `report`.
+fn refilter_held(
+    problem: &Problem,
+    alpha: f64,
+    r: f64,
+    opts: &DenoiseOptions,
+    unmoved: &[bool],
+    progress: &mut dyn FnMut(usize),
+    report: &mut DenoiseReport,
+) -> Result<(usize, Vec<V3>)> {
+    let weights = crate::params::held_face_weights(&problem.faces, unmoved);
+    let held = weights
+        .iter()
+        .filter(|&&c| c == crate::params::HELD_FACE_WEIGHT)
+        .count();
+    let mut filter = NormalFilter::with_fidelity_weights(
+        &problem.topology,
+        &problem.geometry,
+        opts.filter_params(alpha, r),
+        Some(&weights),
+    )?;
+    let offset = report.iterations;
+    let (normals, f) = filter.run(&problem.normals_in, |k| progress(offset + k))?;
+    report.iterations += f.iterations;
+    // The output's normals are this run's: its convergence and last change are the report's.
+    report.converged = report.converged && f.converged;
+    report.final_change = f.final_change;
+    report.settled_at.extend(f.settled_at);
+    report.cg_iterations += f.cg_iterations;
+    report.cg_max_residual = report.cg_max_residual.max(f.cg_max_residual);
+    report.setup_seconds += f.setup_seconds;
+    report.filter_seconds += f.iterate_seconds;
+    Ok((held, normals))
 }
 
 /// The vertex update's face floors for one pass ([`crate::vertex_update::trust_floors`], read

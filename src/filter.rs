@@ -463,7 +463,10 @@ pub struct NormalFilter<'a> {
     solver: Box<dyn NSolver + 'a>,
     /// `Dᵀ L` as a CSR matrix (faces × jump edges), so the right-hand side is one SpMV.
     dtl: nalgebra_sparse::CsrMatrix<f64>,
-    /// `α S N_in`, fixed for the run once `N_in` is known.
+    /// Per-face factors `c_τ` of the fidelity term (`α Σ_τ c_τ s_τ ‖N_τ − N_in,τ‖²`), or
+    /// `None` for the paper's eq. (8), every `c_τ = 1` ([`NormalFilter::with_fidelity_weights`]).
+    fidelity_weights: Option<Vec<f64>>,
+    /// `α S N_in` (with `S` scaled by the fidelity weights), fixed for the run once `N_in` is known.
     fidelity: Vec<V3>,
     /// Scratch: `λ + r p` on edges and the right-hand side on faces.
     q: Vec<V3>,
@@ -490,9 +493,32 @@ fn transpose_jump_matrix(
 impl<'a> NormalFilter<'a> {
     /// Assembles `α S + r Dᵀ L D` and prepares the chosen solver.
     pub fn new(topo: &'a Topology, geom: &'a Geometry, params: FilterParams) -> Result<Self> {
+        Self::with_fidelity_weights(topo, geom, params, None)
+    }
+
+    /// As [`NormalFilter::new`], with the fidelity term of eq. (8) weighed face by face:
+    /// `α Σ_τ c_τ s_τ ‖N_τ − N_in,τ‖²` for `weights[τ] = c_τ > 0` (not in the paper). A face
+    /// whose input normal is known to be exact (all its vertices unmoved by impulsive noise)
+    /// is held by a large `c_τ`, and a face whose input normal is noise is left to the TV term
+    /// by a small one ([`crate::params::held_face_weights`]). The stop still weighs the change
+    /// by the face areas alone, so that it reads the same field as the unweighted run's.
+    pub fn with_fidelity_weights(
+        topo: &'a Topology,
+        geom: &'a Geometry,
+        params: FilterParams,
+        weights: Option<&[f64]>,
+    ) -> Result<Self> {
         params.validate()?;
+        if let Some(w) = weights {
+            if w.len() != topo.n_faces || w.iter().any(|&c| !(c.is_finite() && c > 0.0)) {
+                return Err(Error::solver(format!(
+                    "the fidelity weights must be {} finite positive numbers, one per face",
+                    topo.n_faces
+                )));
+            }
+        }
         let t0 = std::time::Instant::now();
-        let a = SystemMatrix::assemble(topo, geom, params.alpha, params.r);
+        let a = SystemMatrix::assemble_weighted(topo, geom, params.alpha, params.r, weights);
         let kind = params.solver.resolve(topo, geom, params.alpha, params.r);
         let solver: Box<dyn NSolver> = match kind {
             SolverKind::Cholesky => Box::new(CholeskySolver::new(&a)?),
@@ -511,6 +537,7 @@ impl<'a> NormalFilter<'a> {
             kind,
             solver,
             dtl,
+            fidelity_weights: weights.map(<[f64]>::to_vec),
             fidelity: Vec::new(),
             q: vec![[0.0; 3]; e],
             b: vec![[0.0; 3]; t],
@@ -546,10 +573,15 @@ impl<'a> NormalFilter<'a> {
         let first = k == 0;
         let reweight = k < self.params.reweight_iterations;
         if self.fidelity.len() != n_in.len() {
+            let c = self.fidelity_weights.as_deref();
             self.fidelity = n_in
                 .par_iter()
                 .zip(&self.geom.areas)
-                .map(|(n, &s)| [alpha * s * n[0], alpha * s * n[1], alpha * s * n[2]])
+                .enumerate()
+                .map(|(i, (n, &s))| {
+                    let a = alpha * s * c.map_or(1.0, |c| c[i]);
+                    [a * n[0], a * n[1], a * n[2]]
+                })
                 .collect();
         }
         // b = α S N_in + Dᵀ L (λ + r p)

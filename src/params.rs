@@ -418,6 +418,38 @@ pub fn reread_moved(
     count
 }
 
+/// Dense impulses, once the kept vertices are read again ([`REREAD_ROUNDS`]): the normals are
+/// filtered again from the input's, with the fidelity of each face whose three vertices are
+/// kept multiplied by this ([`held_face_weights`],
+/// [`crate::filter::NormalFilter::with_fidelity_weights`]). Those faces are where the input
+/// is exact; the filter of the whole mesh smoothed them with the rest, and the moved vertices
+/// were fitted to a field that had lost the detail they sit in. Held, the faces between keep
+/// it, and the TV term fills the faces of the moved vertices from them. Measured on the 6
+/// pymeshlab inputs that read dense (README "Parameters", "Dense impulses: filter again with
+/// the kept faces held"): with held / free factors 100 / 0.1 all 6 better (bone with 30%
+/// moved 5.16° → 3.48°, bunnyfull 4.91° → 3.18°, the airplane 4.28° → 3.21°); 100 / 0.01,
+/// 4 better and 2 worse (the airplane with 20% moved 1.80° → 2.55°).
+pub const HELD_FACE_WEIGHT: f64 = 100.0;
+/// The fidelity factor of the other faces in that second filtering ([`HELD_FACE_WEIGHT`]):
+/// their input normals are the noise's, and the TV term leads there.
+pub const FREE_FACE_WEIGHT: f64 = 0.1;
+
+/// The fidelity factors of the second filtering of dense impulses ([`HELD_FACE_WEIGHT`]):
+/// [`HELD_FACE_WEIGHT`] for a face whose three vertices `unmoved` keeps, else
+/// [`FREE_FACE_WEIGHT`].
+pub fn held_face_weights(faces: &[[u32; 3]], unmoved: &[bool]) -> Vec<f64> {
+    faces
+        .iter()
+        .map(|f| {
+            if f.iter().all(|&v| unmoved[v as usize]) {
+                HELD_FACE_WEIGHT
+            } else {
+                FREE_FACE_WEIGHT
+            }
+        })
+        .collect()
+}
+
 /// Under this share of the vertices taken for unmoved that the output put back alone
 /// ([`MissedSpikes::share`], [`MissedSpikes::sparse`]), the candidates missed few moved
 /// vertices, and many of those they took are unmoved vertices at the surface's own bends and

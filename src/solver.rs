@@ -34,10 +34,22 @@ pub struct SystemMatrix {
 impl SystemMatrix {
     /// Assembles `α S + r Dᵀ L D` for the given topology and geometry.
     pub fn assemble(topo: &Topology, geom: &Geometry, alpha: f64, r: f64) -> Self {
+        Self::assemble_weighted(topo, geom, alpha, r, None)
+    }
+
+    /// Assembles `α C S + r Dᵀ L D`, `C` the diagonal of per-face fidelity weights (the
+    /// identity for `None`; [`crate::filter::NormalFilter::with_fidelity_weights`]).
+    pub fn assemble_weighted(
+        topo: &Topology,
+        geom: &Geometry,
+        alpha: f64,
+        r: f64,
+        weights: Option<&[f64]>,
+    ) -> Self {
         let n = topo.n_faces;
         let mut coo = CooMatrix::new(n, n);
         for (f, &s) in geom.areas.iter().enumerate() {
-            coo.push(f, f, alpha * s);
+            coo.push(f, f, alpha * s * weights.map_or(1.0, |c| c[f]));
         }
         for (e, &l) in topo.jump_edges.iter().zip(&geom.jump_lengths) {
             let (a, b) = (e.faces[0] as usize, e.faces[1] as usize);

@@ -576,3 +576,80 @@ fn a_run_that_drifts_away_at_the_cap_outputs_its_most_settled_iterate() {
     eprintln!("torus: iteration {at} {settled:.3}°, the cap {last:.3}°");
     assert!(settled < 0.5 * last, "{settled:.3}° against {last:.3}°");
 }
+
+/// Fidelity weights (`NormalFilter::with_fidelity_weights`, not in the paper): all 1 is the
+/// paper's filter bit for bit; faces held by a large weight stay nearer their input normals
+/// than the paper's filter leaves them, and faces freed by a small one are smoothed further.
+#[test]
+fn fidelity_weights_hold_and_free_faces_and_all_ones_are_the_papers_filter() {
+    use tvdenoise::filter::{FilterParams, NormalFilter};
+    let (_, noisy) = noisy_cube();
+    let problem = Problem::new(&noisy, "cube").unwrap();
+    let params = FilterParams {
+        alpha: problem.estimate.alpha,
+        r: problem.estimate.r,
+        solver: SolverKind::Cg,
+        ..FilterParams::default()
+    };
+    let (topo, geom, n_in) = (&problem.topology, &problem.geometry, &problem.normals_in);
+    let run_with = |weights: Option<&[f64]>| {
+        let mut f = NormalFilter::with_fidelity_weights(topo, geom, params, weights).unwrap();
+        f.run(n_in, |_| {}).unwrap()
+    };
+    let (plain, plain_report) = {
+        let mut f = NormalFilter::new(topo, geom, params).unwrap();
+        f.run(n_in, |_| {}).unwrap()
+    };
+    let ones = vec![1.0; topo.n_faces];
+    let (same, same_report) = run_with(Some(&ones));
+    assert_eq!(same, plain);
+    assert_eq!(same_report.iterations, plain_report.iterations);
+    // Every other face held at 100, the rest freed at 0.1.
+    let weights: Vec<f64> = (0..topo.n_faces)
+        .map(|i| if i % 2 == 0 { 100.0 } else { 0.1 })
+        .collect();
+    let (weighted, _) = run_with(Some(&weights));
+    let off_input = |n: &[[f64; 3]], held: bool| {
+        let pick = |v: &[[f64; 3]]| -> Vec<[f64; 3]> {
+            v.iter()
+                .enumerate()
+                .filter(|(i, _)| (i % 2 == 0) == held)
+                .map(|(_, x)| *x)
+                .collect()
+        };
+        mean_angle(&pick(n), &pick(n_in))
+    };
+    let (held_plain, held_weighted) = (off_input(&plain, true), off_input(&weighted, true));
+    let (free_plain, free_weighted) = (off_input(&plain, false), off_input(&weighted, false));
+    eprintln!(
+        "off the input normals: held {held_plain:.3}° -> {held_weighted:.3}°, free {free_plain:.3}° -> {free_weighted:.3}°"
+    );
+    assert!(
+        held_weighted < 0.5 * held_plain,
+        "{held_plain} -> {held_weighted}"
+    );
+    assert!(
+        free_weighted > free_plain,
+        "{free_plain} -> {free_weighted}"
+    );
+}
+
+#[test]
+fn fidelity_weights_must_be_one_positive_number_per_face() {
+    use tvdenoise::filter::{FilterParams, NormalFilter};
+    let (_, noisy) = noisy_cube();
+    let problem = Problem::new(&noisy, "cube").unwrap();
+    let (topo, geom) = (&problem.topology, &problem.geometry);
+    let n = topo.n_faces;
+    let params = FilterParams::default();
+    for bad in [
+        vec![1.0; n - 1],
+        vec![0.0; n],
+        vec![-1.0; n],
+        vec![f64::NAN; n],
+        vec![f64::INFINITY; n],
+    ] {
+        let e = NormalFilter::with_fidelity_weights(topo, geom, params, Some(&bad));
+        assert!(e.is_err(), "weights {:?}... accepted", &bad[..2]);
+    }
+}

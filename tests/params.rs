@@ -2132,6 +2132,63 @@ fn where_few_were_missed_the_candidates_that_fit_the_planes_are_put_back_and_the
 }
 
 #[test]
+fn the_faces_of_three_kept_vertices_are_held_and_the_others_freed() {
+    let faces = [[0, 1, 2], [1, 2, 3], [2, 3, 4], [0, 2, 4]];
+    let unmoved = [true, true, true, false, true];
+    assert_eq!(
+        params::held_face_weights(&faces, &unmoved),
+        vec![
+            params::HELD_FACE_WEIGHT,
+            params::FREE_FACE_WEIGHT,
+            params::FREE_FACE_WEIGHT,
+            params::HELD_FACE_WEIGHT
+        ]
+    );
+    const { assert!(params::HELD_FACE_WEIGHT > 1.0 && params::FREE_FACE_WEIGHT < 1.0) };
+}
+
+#[test]
+fn where_the_kept_vertices_are_read_again_the_normals_filtered_with_their_faces_held_fit_better() {
+    // A lens of 1k vertices (`generate lens --n 12`) with 20% of them moved by σ = 0.3 (seed
+    // 11, as `generate-set` makes it): it reads dense, the kept vertices are read again, and
+    // the normals are filtered again with the faces of three kept vertices held.
+    let clean = generate::lens(1.0 / 12.0);
+    let input = add_noise(
+        &clean,
+        &NoiseOptions {
+            sigma: 0.3,
+            mode: NoiseMode::Impulsive,
+            fraction: 0.2,
+            seed: 11,
+        },
+    )
+    .expect("noise");
+    let problem = Problem::new(&input, "lens").expect("problem");
+    let held = run_default(&problem);
+    let r = &held.report;
+    assert!(r.reread_moved.is_some(), "{r:?}");
+    let n_held = r.held_faces.expect("filtered again");
+    assert!(n_held > 0 && n_held < r.n_faces, "{r:?}");
+    let opts = tvdenoise::denoise::DenoiseOptions {
+        holdout: false,
+        hold_kept_faces: false,
+        ..Default::default()
+    };
+    let first = tvdenoise::denoise::run(&problem, &opts, None, &mut |_| {}).expect("run");
+    assert!(first.report.held_faces.is_none(), "{:?}", first.report);
+    // The same vertices kept, at their input positions: only the field they fit changed.
+    assert_eq!(first.report.impulse_kept, r.impulse_kept);
+    assert_eq!(first.report.reread_moved, r.reread_moved);
+    let (after, before) = (
+        msae_deg(held, &input, &clean),
+        msae_deg(first, &input, &clean),
+    );
+    eprintln!("lens, 20% moved: first filtering {before:.3}°, kept faces held {after:.3}°");
+    // Measured 1.331° against 0.880° (`eval` on the generated set).
+    assert!(after < 0.8 * before, "{before:.3}° -> {after:.3}°");
+}
+
+#[test]
 fn where_more_were_moved_than_taken_the_kept_vertices_are_read_again_and_the_output_is_better() {
     // A cone of 1.1k vertices (`generate cone --n 12`) with 20% of them moved by σ = 0.3
     // (seed 11, as `generate-set` makes it): it reads spiky, and the output puts back 1.09%

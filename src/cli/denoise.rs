@@ -626,8 +626,14 @@ fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
                         100.0 * tvdenoise::params::MISSED_SPIKE_SHARE_MAX
                     ),
                     format!(
-                        "; so the kept ones were read again against the filtered normals' planes, up to {} times, and {more} more taken for moved",
-                        tvdenoise::params::REREAD_ROUNDS
+                        "; so the kept ones were read again against the filtered normals' planes, up to {} times, and {more} more taken for moved{}",
+                        tvdenoise::params::REREAD_ROUNDS,
+                        match r.held_faces {
+                            Some(held) => format!(
+                                ", and the normals filtered again from the input's with the {held} faces of three kept vertices held"
+                            ),
+                            None => String::new(),
+                        }
                     ),
                 ),
                 None => (missed_reading(missed, r.missed_change), String::new()),
