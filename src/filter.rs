@@ -511,10 +511,13 @@ impl<'a> NormalFilter<'a> {
         params.validate()?;
         if let Some(w) = weights {
             if w.len() != topo.n_faces || w.iter().any(|&c| !(c.is_finite() && c > 0.0)) {
-                return Err(Error::solver(format!(
-                    "the fidelity weights must be {} finite positive numbers, one per face",
-                    topo.n_faces
-                )));
+                return Err(Error::param(
+                    "fidelity weights",
+                    format!(
+                        "must be {} finite positive numbers, one per face",
+                        topo.n_faces
+                    ),
+                ));
             }
         }
         let t0 = std::time::Instant::now();
