@@ -34,6 +34,20 @@ fn impulsive(mesh: &Mesh, fraction: f64, seed: u64) -> Mesh {
     .expect("noise")
 }
 
+/// `mesh` with 20% of its vertices moved by σ = 0.3 (seed 11), as `generate-set` makes it.
+fn moved_fifth(mesh: &Mesh) -> Mesh {
+    add_noise(
+        mesh,
+        &NoiseOptions {
+            sigma: 0.3,
+            mode: NoiseMode::Impulsive,
+            fraction: 0.2,
+            seed: 11,
+        },
+    )
+    .expect("noise")
+}
+
 /// Mean face-normal angle (degrees) of a run's output against the clean mesh.
 fn msae_deg(d: tvdenoise::denoise::Denoised, input: &Mesh, clean: &Mesh) -> f64 {
     let m = d.into_mesh(input);
@@ -2153,16 +2167,7 @@ fn where_the_kept_vertices_are_read_again_the_normals_filtered_with_their_faces_
     // 11, as `generate-set` makes it): it reads dense, the kept vertices are read again, and
     // the normals are filtered again with the faces of three kept vertices held.
     let clean = generate::lens(1.0 / 12.0);
-    let input = add_noise(
-        &clean,
-        &NoiseOptions {
-            sigma: 0.3,
-            mode: NoiseMode::Impulsive,
-            fraction: 0.2,
-            seed: 11,
-        },
-    )
-    .expect("noise");
+    let input = moved_fifth(&clean);
     let problem = Problem::new(&input, "lens").expect("problem");
     let held = run_default(&problem);
     let r = &held.report;
@@ -2195,16 +2200,7 @@ fn where_more_were_moved_than_taken_the_kept_vertices_are_read_again_and_the_out
     // of the vertices taken for unmoved alone, over the 1.05% chance gives, while the
     // output's change is mostly elsewhere: the unmoved ones are kept, and read again.
     let clean = generate::cone(1.0 / 12.0);
-    let input = add_noise(
-        &clean,
-        &NoiseOptions {
-            sigma: 0.3,
-            mode: NoiseMode::Impulsive,
-            fraction: 0.2,
-            seed: 11,
-        },
-    )
-    .expect("noise");
+    let input = moved_fifth(&clean);
     let problem = Problem::new(&input, "cone").expect("problem");
     assert!(problem.estimate.spiky, "{:?}", problem.estimate);
     let reread = run_default(&problem);
