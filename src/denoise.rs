@@ -1146,7 +1146,7 @@ fn run_rule(
                         break;
                     }
                     more += n;
-                    keep_unmoved(problem, &normals, &mut positions, &unmoved);
+                    kept = keep_unmoved(problem, &normals, &mut positions, &unmoved);
                 }
                 report.reread_moved = Some(more);
                 if opts.hold_kept_faces {
@@ -1163,8 +1163,8 @@ fn run_rule(
                     )?;
                     normals = again;
                     report.held_faces = Some(held);
+                    kept = keep_unmoved(problem, &normals, &mut positions, &unmoved);
                 }
-                kept = keep_unmoved(problem, &normals, &mut positions, &unmoved);
             }
             if sparse {
                 // Sparse impulses: the candidates are read again at their input positions
