@@ -2,6 +2,9 @@
 // (Algorithm 1, step 5; operators::dist2_v): per-workgroup partial sums, per channel, into
 // partials[g]; reduce_final.wgsl (pairs = 1) sums them into Steer.sums[SLOT_CHANGE].
 // On the first iteration the host clears N_prev, giving ‖N^0‖²_V (N^{-1} = 0).
+// The weights are the plain face areas s_τ even when the fidelity term of eq. (8) carries
+// per-face factors c_τ (rhs.wgsl's `fidelity_areas`), as NormalFilter::step measures it, so
+// that the stop reads the same field as an unweighted run's.
 
 var<workgroup> sum0: array<vec4<f32>, 64>;
 

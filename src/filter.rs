@@ -442,6 +442,24 @@ pub fn normalize(n: &mut [V3]) {
     });
 }
 
+/// Checks per-face fidelity factors `c_τ` of eq. (8) before any work starts: `None` (the
+/// paper, every `c_τ = 1`) or `n_faces` finite numbers > 0, else an [`Error::param`]. A zero
+/// factor would leave a face with no fidelity term and the system of eq. (14) singular where
+/// the face has no jump edges; a negative or non-finite one is no weight at all. The CPU
+/// ([`NormalFilter::with_fidelity_weights`]) and the GPU filter
+/// ([`crate::gpu::GpuFilter::with_fidelity_weights`]) both call it, so they refuse the same inputs.
+pub(crate) fn validate_fidelity_weights(weights: Option<&[f64]>, n_faces: usize) -> Result<()> {
+    if let Some(w) = weights {
+        if w.len() != n_faces || w.iter().any(|&c| !(c.is_finite() && c > 0.0)) {
+            return Err(Error::param(
+                "fidelity weights",
+                format!("must be {n_faces} finite positive numbers, one per face"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The state of Algorithm 1 between iterations.
 #[derive(Debug, Clone)]
 pub struct AlmState {
@@ -509,17 +527,7 @@ impl<'a> NormalFilter<'a> {
         weights: Option<&[f64]>,
     ) -> Result<Self> {
         params.validate()?;
-        if let Some(w) = weights {
-            if w.len() != topo.n_faces || w.iter().any(|&c| !(c.is_finite() && c > 0.0)) {
-                return Err(Error::param(
-                    "fidelity weights",
-                    format!(
-                        "must be {} finite positive numbers, one per face",
-                        topo.n_faces
-                    ),
-                ));
-            }
-        }
+        validate_fidelity_weights(weights, topo.n_faces)?;
         let t0 = std::time::Instant::now();
         let a = SystemMatrix::assemble_weighted(topo, geom, params.alpha, params.r, weights);
         let kind = params.solver.resolve(topo, geom, params.alpha, params.r);

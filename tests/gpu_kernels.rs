@@ -13,7 +13,9 @@
 //! * one CG solve to 1e-6: solution error ≤ 1e-4 × max |x| (f32 solve), iteration counts
 //!   within 2 of the f64 CG;
 //! * vertex update: ≤ 1e-6 after one step, ≤ 2e-5 after 35 (normalised frame, diagonal 1);
-//! * three ALM iterations: normals within 0.01° of the CPU's.
+//! * three ALM iterations: normals within 0.01° of the CPU's;
+//! * whole runs (soft stop, per-face fidelity factors of eq. 8): normals within 0.01° of the
+//!   CPU's, on the same iteration.
 //!
 //! The measured maxima are printed (run with `--nocapture`).
 
@@ -848,5 +850,140 @@ fn tiny_meshes_run() {
         );
         eprintln!("tiny mesh {i}: normals {dn:.2e}, positions {dp:.2e}");
         assert!(dn < 1e-5 && dp < 1e-5);
+    }
+}
+
+/// The per-face fidelity factors of eq. (8), `c_τ` of `α Σ_τ c_τ s_τ ‖N_τ − N_in,τ‖²`, on the
+/// synthetic grid: 1 on most faces, [`tvdenoise::params::HELD_FACE_WEIGHT`] on every fifth and
+/// [`tvdenoise::params::FREE_FACE_WEIGHT`] on every eleventh of the rest.
+fn mixed_fidelity_weights(n_faces: usize) -> Vec<f64> {
+    use tvdenoise::params::{FREE_FACE_WEIGHT, HELD_FACE_WEIGHT};
+    (0..n_faces)
+        .map(|i| {
+            if i % 5 == 0 {
+                HELD_FACE_WEIGHT
+            } else if i % 11 == 7 {
+                FREE_FACE_WEIGHT
+            } else {
+                1.0
+            }
+        })
+        .collect()
+}
+
+/// The GPU filter with per-face fidelity factors (eq. 8; `α C S + r Dᵀ L D` in eq. 14) ends
+/// on the CPU's normals (`NormalFilter::with_fidelity_weights`, f64) within 0.01°, on the same
+/// iteration; the factors move the result measurably away from the unweighted run's (by over
+/// ten times that tolerance, on both backends), so the comparison can fail; and factors of 1
+/// give the unweighted GPU run bit for bit.
+#[test]
+fn the_gpu_fidelity_weights_match_the_cpus() {
+    let Some(ctx) = context_for_tests("the_gpu_fidelity_weights_match_the_cpus") else {
+        return;
+    };
+    let problem = Problem::new(&synthetic_mesh(), "grid").unwrap();
+    let (topo, geom) = (&problem.topology, &problem.geometry);
+    let params = params_for(&problem);
+    let weights = mixed_fidelity_weights(topo.n_faces);
+    let mut calls = 0;
+    let (gw, gwr, stats) =
+        tvdenoise::gpu::filter_weighted(&ctx, &problem, &params, &weights, &mut |_| calls += 1)
+            .unwrap();
+    assert_eq!(calls, gwr.iterations);
+    assert_eq!(stats.alm_iterations, gwr.iterations);
+    let mut cpu = NormalFilter::with_fidelity_weights(topo, geom, params, Some(&weights)).unwrap();
+    let (cw, cwr) = cpu.run(&problem.normals_in, |_| {}).unwrap();
+    let (gu, gur) = GpuFilter::new(&ctx, &problem, &params)
+        .unwrap()
+        .run(|_| {})
+        .unwrap();
+    let mut cpu_plain = NormalFilter::new(topo, geom, params).unwrap();
+    let (cu, _) = cpu_plain.run(&problem.normals_in, |_| {}).unwrap();
+    let worst = |a: &[V3], b: &[V3]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| angle_deg(*x, *y))
+            .fold(0.0, f64::max)
+    };
+    let to_cpu = worst(&gw, &cw);
+    let (gpu_moved, cpu_moved) = (worst(&gw, &gu), worst(&cw, &cu));
+    eprintln!(
+        "fidelity weights: iterations GPU {} CPU {} (unweighted GPU {}); weighted GPU vs CPU \
+         max angle {to_cpu:.2e} deg, max abs {:.2e}; weighted vs unweighted: GPU {gpu_moved:.2e} \
+         deg, CPU {cpu_moved:.2e} deg",
+        gwr.iterations,
+        cwr.iterations,
+        gur.iterations,
+        max_abs(&gw, &cw)
+    );
+    assert_eq!(gwr.iterations, cwr.iterations, "{gwr:?} {cwr:?}");
+    assert_eq!(gwr.converged, cwr.converged);
+    assert!(to_cpu < 1e-2, "{to_cpu} deg");
+    assert!(
+        gpu_moved > 0.1 && cpu_moved > 0.1,
+        "{gpu_moved} {cpu_moved} deg"
+    );
+
+    // Factors of 1: the weighted buffers hold what the unweighted run reads.
+    let ones = vec![1.0; topo.n_faces];
+    let (g1, g1r, _) =
+        tvdenoise::gpu::filter_weighted(&ctx, &problem, &params, &ones, &mut |_| {}).unwrap();
+    assert_eq!(g1r.iterations, gur.iterations);
+    assert!(
+        g1.iter()
+            .flatten()
+            .zip(gu.iter().flatten())
+            .all(|(a, b)| a.to_bits() == b.to_bits()),
+        "factors of 1 differ from the unweighted run by {:.2e}",
+        max_abs(&g1, &gu)
+    );
+}
+
+/// Bad fidelity factors (wrong length, NaN, infinite, 0, negative) are a parameter error on
+/// the GPU, as on the CPU, before anything runs: never a panic.
+#[test]
+fn bad_gpu_fidelity_weights_are_an_error() {
+    let Some(ctx) = context_for_tests("bad_gpu_fidelity_weights_are_an_error") else {
+        return;
+    };
+    let problem = Problem::new(&synthetic_mesh(), "grid").unwrap();
+    let (topo, geom) = (&problem.topology, &problem.geometry);
+    let params = params_for(&problem);
+    let n = topo.n_faces;
+    let with = |i: usize, c: f64| {
+        let mut w = vec![1.0; n];
+        w[i] = c;
+        w
+    };
+    let cases = [
+        ("too short", vec![1.0; n - 1]),
+        ("too long", vec![1.0; n + 1]),
+        ("empty", Vec::new()),
+        ("NaN", with(n / 2, f64::NAN)),
+        ("infinite", with(0, f64::INFINITY)),
+        ("zero", with(n - 1, 0.0)),
+        ("negative", with(3, -1.0)),
+    ];
+    for (what, w) in &cases {
+        let is_param = |e: &tvdenoise::Error| matches!(e, tvdenoise::Error::InvalidParameter { name, .. } if name == "fidelity weights");
+        let gpu = GpuFilter::with_fidelity_weights(
+            &ctx,
+            &problem,
+            &params,
+            GpuOptions::default(),
+            Some(w),
+        );
+        let e = gpu.err().unwrap_or_else(|| panic!("{what}: accepted"));
+        assert!(is_param(&e), "{what}: {e}");
+        let e = tvdenoise::gpu::filter_weighted(&ctx, &problem, &params, w, &mut |_| {})
+            .err()
+            .unwrap_or_else(|| panic!("{what}: filter_weighted accepted"));
+        assert!(is_param(&e), "{what}: {e}");
+        let cpu = NormalFilter::with_fidelity_weights(topo, geom, params, Some(w));
+        let c = cpu
+            .err()
+            .unwrap_or_else(|| panic!("{what}: the CPU accepted"));
+        assert_eq!(c.to_string(), e.to_string(), "{what}");
+        eprintln!("bad fidelity weights, {what}: {e}");
     }
 }

@@ -1,7 +1,9 @@
 //! [`GpuFilter`]: Algorithm 1 and the vertex update on one mesh, in f32 WGSL compute kernels.
 //!
-//! Everything per mesh is made once in [`GpuFilter::new`]: the buffers (mesh data, the CSR
-//! of `A = α S + r Dᵀ L D`, the ALM and CG state), one pipeline per row of the binding table
+//! Everything per mesh is made once in [`GpuFilter::new`] (or
+//! [`GpuFilter::with_fidelity_weights`]): the buffers (mesh data, the CSR of
+//! `A = α C S + r Dᵀ L D`, `C` the per-face fidelity factors of eq. (8) or the identity, the
+//! ALM and CG state), one pipeline per row of the binding table
 //! ([`super::kernels::KERNELS`]) and one bind group per [`Stage`]. The iteration then only
 //! records dispatches; all map/poll/readback goes through one function,
 //! `GpuFilter::execute`.
@@ -126,7 +128,7 @@ pub enum Stage {
     Shrink,
     /// `λ ← λ + r (P − jumps)`.
     Multiplier,
-    /// `b ← α S N_in + Dᵀ L (λ + r P)`.
+    /// `b ← α C S N_in + Dᵀ L (λ + r P)` (`C = I` without fidelity factors).
     Rhs,
     /// Normalise N.
     Normalize,
@@ -237,7 +239,12 @@ struct Buffers {
     steer: wgpu::Buffer,
     partials: wgpu::Buffer,
     normals_in: wgpu::Buffer,
+    /// The face areas s_τ, the weights of `‖·‖²_V` in the stop (`change_partial.wgsl`).
     areas: wgpu::Buffer,
+    /// `c_τ s_τ` (f64 product rounded to f32), the factor of the fidelity term of eq. (8) in
+    /// the right-hand side of eq. (14) (`rhs.wgsl`); `None` without fidelity factors, where
+    /// the rhs binds `areas` instead, so that the unweighted run is unchanged bit for bit.
+    fidelity_areas: Option<wgpu::Buffer>,
     jump_faces: wgpu::Buffer,
     jump_sign_len: wgpu::Buffer,
     face_jump_offsets: wgpu::Buffer,
@@ -514,7 +521,29 @@ impl<'a> GpuFilter<'a> {
         params: &FilterParams,
         opts: GpuOptions,
     ) -> Result<Self> {
+        Self::with_fidelity_weights(ctx, problem, params, opts, None)
+    }
+
+    /// As [`GpuFilter::with_options`], with the fidelity term of eq. (8) weighed face by face
+    /// (not in the paper): `α Σ_τ c_τ s_τ ‖N_τ − N_in,τ‖²` for `weights[τ] = c_τ`, the GPU
+    /// twin of [`crate::filter::NormalFilter::with_fidelity_weights`]. The N-subproblem of
+    /// eq. (14) becomes `(α C S + r Dᵀ L D) N = α C S N_in + Dᵀ L (λ + r p)`: the matrix is
+    /// assembled by [`SystemMatrix::assemble_weighted`] as on the CPU, and the right-hand
+    /// side kernel reads `c_τ s_τ` in place of `s_τ`. The stop still weighs the change
+    /// `‖N^k − N^{k−1}‖²_V` by the face areas alone, as the CPU's does.
+    ///
+    /// `weights` are checked as on the CPU (`n_faces` finite numbers > 0, else
+    /// [`Error::InvalidParameter`]) before anything is made on the device. `None` is
+    /// [`GpuFilter::with_options`], bit for bit (no extra buffer is made).
+    pub fn with_fidelity_weights(
+        ctx: &'a GpuContext,
+        problem: &Problem,
+        params: &FilterParams,
+        opts: GpuOptions,
+        weights: Option<&[f64]>,
+    ) -> Result<Self> {
         params.validate()?;
+        crate::filter::validate_fidelity_weights(weights, problem.topology.n_faces)?;
         if opts.cg_check_every == 0 || opts.cg_first_batch == 0 {
             return Err(Error::param("cg-check-every", "must be at least 1"));
         }
@@ -583,7 +612,7 @@ impl<'a> GpuFilter<'a> {
                 split.windows(name, size)?;
             }
 
-            let a = SystemMatrix::assemble(topo, geom, params.alpha, params.r);
+            let a = SystemMatrix::assemble_weighted(topo, geom, params.alpha, params.r, weights);
             to_u32(a.csr.nnz(), "matrix entries")?;
             let row_offsets: Vec<u32> = a.csr.row_offsets().iter().map(|&o| o as u32).collect();
             let cols: Vec<u32> = a.csr.col_indices().iter().map(|&c| c as u32).collect();
@@ -610,6 +639,14 @@ impl<'a> GpuFilter<'a> {
                     .collect();
             let faces_flat: Vec<u32> = problem.faces.iter().flatten().copied().collect();
             let areas: Vec<f32> = geom.areas.iter().map(|&s| s as f32).collect();
+            // c_τ s_τ, the product taken in f64 and rounded once to f32.
+            let fidelity_areas: Option<Vec<f32>> = weights.map(|w| {
+                geom.areas
+                    .iter()
+                    .zip(w)
+                    .map(|(&s, &c)| (s * c) as f32)
+                    .collect()
+            });
             let normals_in = vec4s(&problem.normals_in);
             let positions = vec4s(&problem.positions);
 
@@ -638,6 +675,9 @@ impl<'a> GpuFilter<'a> {
                 partials: mk.zeroed("partial sums", 2 * face_groups as u64 * 16)?,
                 normals_in: mk.init("normals_in", &normals_in)?,
                 areas: mk.init("areas", &areas)?,
+                fidelity_areas: fidelity_areas
+                    .map(|f| mk.init("fidelity_areas", &f))
+                    .transpose()?,
                 jump_faces: mk.init("jump_faces", &jump_faces)?,
                 jump_sign_len: mk.init("jump_sign_len", &jump_sign_len)?,
                 face_jump_offsets: mk.init("face_jump_offsets", &topo.face_jump_offsets)?,
@@ -748,7 +788,7 @@ impl<'a> GpuFilter<'a> {
                 vec![
                     &b.params,
                     &b.normals_in,
-                    &b.areas,
+                    b.fidelity_areas.as_ref().unwrap_or(&b.areas),
                     &b.face_jump_offsets,
                     &b.face_jumps,
                     &b.face_jump_coef,

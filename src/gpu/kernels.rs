@@ -225,7 +225,9 @@ pub const KERNELS: &[KernelSpec] = &[
         [
             PARAMS,
             r("normals_in", V4),
-            r("areas", F32),
+            // c_τ s_τ: the face areas times the fidelity factors of eq. (8) (the areas
+            // themselves without factors); the change measure keeps the plain `areas`.
+            r("fidelity_areas", F32),
             r("face_jump_offsets", U32),
             r("face_jumps", U32),
             r("face_jump_coef", F32),

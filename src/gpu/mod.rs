@@ -35,6 +35,31 @@ pub struct GpuRun {
     pub stats: GpuStats,
 }
 
+/// Filters `problem`'s input normals on the GPU (Algorithm 1, as [`GpuFilter::run`]) with the
+/// fidelity term of eq. (8) weighed face by face, `α Σ_τ c_τ s_τ ‖N_τ − N_in,τ‖²` for
+/// `weights[τ] = c_τ` (so eq. (14) is solved with `α C S + r Dᵀ L D`): the GPU twin of
+/// [`crate::filter::NormalFilter::with_fidelity_weights`] followed by its `run`, with the
+/// default [`GpuOptions`]. `progress(k)` is called after each ALM iteration. Returns the
+/// filtered normals (normalised frame), the report and the GPU counters; bad `weights` (not
+/// `n_faces` finite numbers > 0) are an [`crate::Error::InvalidParameter`], as on the CPU.
+pub fn filter_weighted(
+    ctx: &GpuContext,
+    problem: &Problem,
+    params: &FilterParams,
+    weights: &[f64],
+    progress: &mut dyn FnMut(usize),
+) -> Result<(Vec<V3>, FilterReport, GpuStats)> {
+    let filter = GpuFilter::with_fidelity_weights(
+        ctx,
+        problem,
+        params,
+        GpuOptions::default(),
+        Some(weights),
+    )?;
+    let (normals, report) = filter.run(&mut *progress)?;
+    Ok((normals, report, filter.stats()))
+}
+
 /// Runs Algorithm 1 and `vertex_iterations` vertex-update steps on the GPU (weighted where
 /// `trust_faces`, [`crate::vertex_update::trust_floors`]): the GPU backend of
 /// [`crate::denoise::run`].
