@@ -730,6 +730,17 @@ pub fn run(
         return Ok(rule);
     }
     let c = selection.candidates[selection.chosen];
+    // Where the rule's output read sparse impulses, put candidates back and filtered again
+    // with the kept faces held, and the chosen candidate's held-out runs kept none, those runs
+    // had none of that: their scores say nothing of the output, and the rule's output stays.
+    let unseen = !c.kept && rule.report.put_back.is_some() && rule.report.held_faces.is_some();
+    if unseen {
+        let mut rule = rule;
+        let mut selection = selection;
+        selection.refused = true;
+        rule.report.holdout = Some(selection);
+        return Ok(rule);
+    }
     let chosen = DenoiseOptions {
         alpha: Some(c.alpha),
         r: Some(c.r),
@@ -1158,6 +1169,7 @@ fn run_rule(
                         r,
                         &opts_out,
                         &unmoved,
+                        device,
                         progress,
                         &mut report,
                     )?;
@@ -1199,6 +1211,26 @@ fn run_rule(
                     kept = keep_unmoved(problem, &normals, &mut positions, &unmoved);
                 }
                 report.put_back = Some(n);
+                if opts.hold_kept_faces {
+                    // Then, as a refinement pass does, the normals are filtered again from
+                    // the output's own (at α × `REFINE_ALPHA_FACTOR`), with the kept faces
+                    // held to theirs, which are the input's, and the moved vertices fitted
+                    // to that field.
+                    let refined = problem.refined(positions.clone());
+                    let (held, again) = refilter_held(
+                        &refined,
+                        alpha * REFINE_ALPHA_FACTOR,
+                        r,
+                        &opts_out,
+                        &unmoved,
+                        device,
+                        progress,
+                        &mut report,
+                    )?;
+                    normals = again;
+                    report.held_faces = Some(held);
+                    kept = keep_unmoved(problem, &normals, &mut positions, &unmoved);
+                }
             }
             report.impulse_kept = Some(kept);
         } else if opts.alpha.is_none()
@@ -1570,18 +1602,20 @@ fn keep_unmoved(
     unmoved.iter().filter(|&&u| u).count()
 }
 
-/// Dense impulses' second filtering ([`crate::params::HELD_FACE_WEIGHT`]): Algorithm 1 at α
-/// and r from the input normals, with the fidelity of the faces whose three vertices
-/// `unmoved` keeps raised and the others' lowered ([`crate::params::held_face_weights`]).
-/// Runs on the CPU whatever the backend, as the keeping and re-reading around it do. Returns
-/// how many faces were held and the filtered normals; the iterations and times go to
-/// `report`.
+/// The impulses' second filtering ([`crate::params::HELD_FACE_WEIGHT`]): Algorithm 1 at α
+/// and r from `problem`'s input normals, with the fidelity of eq. (8) raised on the faces
+/// whose three vertices `unmoved` keeps and lowered on the others
+/// ([`crate::params::held_face_weights`]). On `device` where the backend is the GPU
+/// ([`crate::gpu::filter_weighted`]), else on the CPU. Returns how many faces were held and
+/// the filtered normals; the iterations and times go to `report`.
+#[allow(clippy::too_many_arguments)]
 fn refilter_held(
     problem: &Problem,
     alpha: f64,
     r: f64,
     opts: &DenoiseOptions,
     unmoved: &[bool],
+    device: Option<&crate::gpu::GpuContext>,
     progress: &mut dyn FnMut(usize),
     report: &mut DenoiseReport,
 ) -> Result<(usize, Vec<V3>)> {
@@ -1590,14 +1624,26 @@ fn refilter_held(
         .iter()
         .filter(|&&c| c == crate::params::HELD_FACE_WEIGHT)
         .count();
-    let mut filter = NormalFilter::with_fidelity_weights(
-        &problem.topology,
-        &problem.geometry,
-        opts.filter_params(alpha, r),
-        Some(&weights),
-    )?;
+    let params = opts.filter_params(alpha, r);
     let offset = report.iterations;
-    let (normals, f) = filter.run(&problem.normals_in, |k| progress(offset + k))?;
+    let mut at = |k| progress(offset + k);
+    let (normals, f) = if let Some(ctx) = device {
+        let (normals, f, stats) =
+            crate::gpu::filter_weighted(ctx, problem, &params, &weights, &mut at)?;
+        match &mut report.gpu_stats {
+            Some(s) => s.add(&stats),
+            None => report.gpu_stats = Some(stats),
+        }
+        (normals, f)
+    } else {
+        let mut filter = NormalFilter::with_fidelity_weights(
+            &problem.topology,
+            &problem.geometry,
+            params,
+            Some(&weights),
+        )?;
+        filter.run(&problem.normals_in, at)?
+    };
     report.iterations += f.iterations;
     // The output's normals are this run's: its convergence and last change are the report's.
     report.converged = report.converged && f.converged;

@@ -880,7 +880,10 @@ pub struct Selection {
     pub chosen: usize,
     /// Whether the chosen candidate's run on the input was refused, and the rule's output
     /// kept: it failed, or it kept no unmoved vertex where its runs on the held-out meshes
-    /// kept them ([`Candidate::kept`]), so it was not the run the check scored. (Under
+    /// kept them ([`Candidate::kept`]), so it was not the run the check scored; or the
+    /// rule's output kept them, put candidates back and filtered again with the kept faces
+    /// held ([`crate::denoise::DenoiseReport::held_faces`]) where the chosen candidate's
+    /// held-out runs kept none, so the check scored none of that. (Under
     /// Gaussian noise the held-out meshes of a coarse shape with a few vertices moved can read
     /// spiky where the input does not: a 56-vertex sphere with 5% moved, 8.64° taken, 5.83°
     /// refused; input 4.12°.)

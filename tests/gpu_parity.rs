@@ -284,3 +284,49 @@ fn parity_parts() {
     eprintln!("parts: MSAE cpu {c:.4} deg, gpu {g:.4} deg");
     assert!(c < 1.5 && (g - c).abs() < 0.05 * c, "cpu {c} gpu {g}");
 }
+
+/// The impulses' second filtering with the kept faces held, on the GPU: a 1k-vertex lens with
+/// 10% of its vertices moved by σ = 0.5 (seed 37) reads sparse, puts candidates back and
+/// filters the normals again with per-face fidelity weights. Both backends hold faces, the
+/// GPU runs every ALM iteration (the second filtering's too), and the MSAE agree within 5%.
+#[test]
+fn parity_held_faces() {
+    use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
+    let Some(ctx) = context_for_tests("gpu_parity held faces") else {
+        return;
+    };
+    let clean = tvdenoise::generate::lens(1.0 / 12.0);
+    let noisy = add_noise(
+        &clean,
+        &NoiseOptions {
+            sigma: 0.5,
+            mode: NoiseMode::Impulsive,
+            fraction: 0.1,
+            seed: 37,
+        },
+    )
+    .expect("noise");
+    let problem = Problem::new(&noisy, "lens").expect("problem");
+    let opts = |backend| DenoiseOptions {
+        backend,
+        holdout: false,
+        ..DenoiseOptions::default()
+    };
+    let cpu = run(&problem, &opts(Backend::Cpu), None, &mut |_| {}).expect("cpu");
+    let gpu = run(&problem, &opts(Backend::Gpu), Some(&ctx), &mut |_| {}).expect("gpu");
+    for (what, r) in [("cpu", &cpu.report), ("gpu", &gpu.report)] {
+        eprintln!(
+            "held faces {what}: {:?} held, {:?} put back, {:?} kept, {} iterations",
+            r.held_faces, r.put_back, r.impulse_kept, r.iterations
+        );
+        assert!(r.held_faces.is_some() && r.put_back.is_some(), "{what}: {r:?}");
+    }
+    let stats = gpu.report.gpu_stats.expect("gpu counters");
+    assert_eq!(stats.alm_iterations, gpu.report.iterations, "{:?}", gpu.report);
+    let (c, g) = (
+        msae_deg(&cpu.into_mesh(&noisy), &clean),
+        msae_deg(&gpu.into_mesh(&noisy), &clean),
+    );
+    eprintln!("held faces: MSAE cpu {c:.4} deg, gpu {g:.4} deg");
+    assert!((g - c).abs() < 0.05 * c, "cpu {c} gpu {g}");
+}

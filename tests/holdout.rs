@@ -347,9 +347,12 @@ fn under_impulsive_noise_the_held_out_vertices_faces_choose_better_than_their_po
 #[test]
 fn a_cad_shape_without_flat_planes_is_checked_under_impulsive_noise_over_r_only() {
     // A lens of 2k faces (two caps meeting at a sharp rim), 10% moved by σ = 0.5: a CAD shape
-    // whose rule's output reads no planes. The check keeps the rule's α and takes r / 16
-    // (0.813°; the rule 0.932°, and 2.06° / 0.89° before the candidates that fit the filtered
-    // planes were put back at their input positions, `params::put_back_unmoved`).
+    // whose rule's output reads no planes. The check keeps the rule's α and scores r / 16
+    // best. But the rule's output read sparse impulses, put the candidates that fit back and
+    // filtered the normals again from its own with the kept faces held (0.378°), and the
+    // held-out runs kept no vertex, so they had none of that: the check is refused, and the
+    // rule's output stays, better than r / 16's (0.763°). (Before that second filtering the
+    // check took r / 16, 0.813° against the rule's 0.932°.)
     let clean = generate::lens(1.0 / 12.0);
     let input = noisy(&clean, 0.5, NoiseMode::Impulsive, 0.1, 37);
     let problem = Problem::new(&input, "lens").expect("prepare");
@@ -365,15 +368,23 @@ fn a_cad_shape_without_flat_planes_is_checked_under_impulsive_noise_over_r_only(
     let rule_alpha = h.candidates[0].alpha;
     assert!(h.candidates.iter().all(|c| c.alpha == rule_alpha), "{h:?}");
     assert_ne!(h.chosen, 0, "{h:?}");
-    assert!(h.candidates[h.chosen].r < h.candidates[0].r);
+    let c = h.candidates[h.chosen];
+    assert!(c.r < h.candidates[0].r);
+    assert!(h.refused && !c.kept, "{h:?}");
     let rule = denoise(&problem, false);
     assert!(tvdenoise::holdout::without_flat_planes(&rule.report));
+    assert!(rule.report.put_back.is_some(), "{:?}", rule.report);
+    assert!(rule.report.held_faces.is_some(), "{:?}", rule.report);
+    assert_eq!(checked.positions, rule.positions, "the rule's output stays");
     let (a, b) = (
         msae_deg(rule, &input, &clean),
-        msae_deg(checked, &input, &clean),
+        msae_deg(denoise_at(&problem, c.alpha, c.r), &input, &clean),
     );
-    eprintln!("lens, 10% moved: rule {a:.3}°, checked {b:.3}°");
-    assert!(b < 0.9 * a, "checked {b:.3}° against the rule's {a:.3}°");
+    eprintln!("lens, 10% moved: rule {a:.3}°, at the check's choice {b:.3}°");
+    assert!(
+        a < 0.8 * b,
+        "the rule's {a:.3}° against the check's choice {b:.3}°"
+    );
 }
 
 #[test]

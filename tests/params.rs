@@ -2194,6 +2194,39 @@ fn where_the_kept_vertices_are_read_again_the_normals_filtered_with_their_faces_
 }
 
 #[test]
+fn where_the_candidates_are_put_back_the_normals_filtered_again_with_the_kept_faces_held_fit_better(
+) {
+    // A lens of 1k vertices (`generate lens --n 12`) with 10% of them moved by σ = 0.5 (seed
+    // 37): it reads sparse, the candidates that fit the filtered planes are put back, and the
+    // normals are filtered again from the output's with the faces of three kept vertices held.
+    let clean = generate::lens(1.0 / 12.0);
+    let input = impulsive(&clean, 0.1, 37);
+    let problem = Problem::new(&input, "lens").expect("problem");
+    let held = run_default(&problem);
+    let r = &held.report;
+    assert!(r.put_back.is_some() && r.reread_moved.is_none(), "{r:?}");
+    let n_held = r.held_faces.expect("filtered again");
+    assert!(n_held > 0 && n_held < r.n_faces, "{r:?}");
+    let opts = tvdenoise::denoise::DenoiseOptions {
+        holdout: false,
+        hold_kept_faces: false,
+        ..Default::default()
+    };
+    let first = tvdenoise::denoise::run(&problem, &opts, None, &mut |_| {}).expect("run");
+    assert!(first.report.held_faces.is_none(), "{:?}", first.report);
+    // The same vertices kept and put back: only the field the moved ones fit changed.
+    assert_eq!(first.report.impulse_kept, r.impulse_kept);
+    assert_eq!(first.report.put_back, r.put_back);
+    let (after, before) = (
+        msae_deg(held, &input, &clean),
+        msae_deg(first, &input, &clean),
+    );
+    eprintln!("lens, 10% moved: first filtering {before:.3}°, kept faces held {after:.3}°");
+    // Measured 0.932° against 0.378° (`denoise --no-holdout`).
+    assert!(after < 0.6 * before, "{before:.3}° -> {after:.3}°");
+}
+
+#[test]
 fn where_more_were_moved_than_taken_the_kept_vertices_are_read_again_and_the_output_is_better() {
     // A cone of 1.1k vertices (`generate cone --n 12`) with 20% of them moved by σ = 0.3
     // (seed 11, as `generate-set` makes it): it reads spiky, and the output puts back 1.09%

@@ -357,6 +357,11 @@ fn print_summary(s: &Summary) {
             h.seconds,
             if h.chosen == 0 {
                 "the rule's alpha and r kept".to_string()
+            } else if h.refused && !c.kept && r.held_faces.is_some() && r.put_back.is_some() {
+                format!(
+                    "alpha = {:.4}, r = {:.4} scored best, but its held-out runs kept no unmoved vertex where the output kept them, put candidates back and filtered again with their faces held: the rule's output kept",
+                    c.alpha, c.r
+                )
             } else if h.refused {
                 format!(
                     "alpha = {:.4}, r = {:.4} scored best, but its run on the input failed or kept no unmoved vertex where its held-out runs did: the rule's output kept",
@@ -646,8 +651,14 @@ fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
                     100.0 * missed,
                     match r.put_back {
                         Some(back) => format!(
-                            "; under {}% the candidates missed few, so each was read again at its input position against the filtered normals' planes, and {back} that fit them as their kept neighbours do were put back",
-                            100.0 * tvdenoise::params::PUT_BACK_SHARE
+                            "; under {}% the candidates missed few, so each was read again at its input position against the filtered normals' planes, and {back} that fit them as their kept neighbours do were put back{}",
+                            100.0 * tvdenoise::params::PUT_BACK_SHARE,
+                            match r.held_faces {
+                                Some(held) => format!(
+                                    "; then the normals were filtered again from the output's with the {held} faces of three kept vertices held"
+                                ),
+                                None => String::new(),
+                            }
                         ),
                         None => String::new(),
                     }
