@@ -124,8 +124,9 @@ pub struct DenoiseOptions {
     /// With [`DenoiseOptions::reread_kept`], where the kept vertices were read again (dense
     /// impulses): filter the normals again from the input's with the faces of three kept
     /// vertices held at theirs ([`crate::params::HELD_FACE_WEIGHT`]; not in the paper), and
-    /// fit the moved vertices to that field. Off, they are fitted to the first filtering's.
-    /// On by default.
+    /// fit the moved vertices to that field; where the candidates were read again (sparse
+    /// impulses), the same from the output's normals, at α × [`REFINE_ALPHA_FACTOR`] as a
+    /// refinement pass. Off, they are fitted to the first filtering's. On by default.
     pub hold_kept_faces: bool,
 }
 
@@ -535,7 +536,8 @@ pub struct DenoiseReport {
     /// [`DenoiseOptions::reread_kept`]): how many of them the re-readings took for moved
     /// ([`crate::params::reread_moved`]) and fitted with the others.
     pub reread_moved: Option<usize>,
-    /// Where the kept vertices were read again: how many faces, all three of their vertices
+    /// Where the kept vertices or the candidates were read again
+    /// ([`DenoiseOptions::hold_kept_faces`]): how many faces, all three of their vertices
     /// kept, the second filtering held at their input normals
     /// ([`crate::params::HELD_FACE_WEIGHT`]) before the moved vertices were fitted again.
     pub held_faces: Option<usize>,
