@@ -319,10 +319,17 @@ fn parity_held_faces() {
             "held faces {what}: {:?} held, {:?} put back, {:?} kept, {} iterations",
             r.held_faces, r.put_back, r.impulse_kept, r.iterations
         );
-        assert!(r.held_faces.is_some() && r.put_back.is_some(), "{what}: {r:?}");
+        assert!(
+            r.held_faces.is_some() && r.put_back.is_some(),
+            "{what}: {r:?}"
+        );
     }
     let stats = gpu.report.gpu_stats.expect("gpu counters");
-    assert_eq!(stats.alm_iterations, gpu.report.iterations, "{:?}", gpu.report);
+    assert_eq!(
+        stats.alm_iterations, gpu.report.iterations,
+        "{:?}",
+        gpu.report
+    );
     let (c, g) = (
         msae_deg(&cpu.into_mesh(&noisy), &clean),
         msae_deg(&gpu.into_mesh(&noisy), &clean),

@@ -680,7 +680,10 @@ fn under_impulsive_noise_the_curved_restart_is_judged_by_its_facets_alone() {
     let err = |d| msae_deg(d, &input, &clean);
     let (curved, fixed) = (err(default), err(cad));
     eprintln!("rod, impulsive: curved restart {curved:.3}°, the CAD parameters {fixed:.3}°");
-    assert!(curved < 0.6 * fixed, "{curved:.3}° vs {fixed:.3}°");
+    // Measured 0.121° against 0.171° (0.141° against 0.512° before the sparse impulses'
+    // normals were filtered again with the kept faces held, which mends most of what the CAD
+    // parameters lose).
+    assert!(curved < 0.8 * fixed, "{curved:.3}° vs {fixed:.3}°");
 }
 
 #[test]
