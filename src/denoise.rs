@@ -1165,7 +1165,7 @@ fn run_rule(
                 if opts.hold_kept_faces {
                     // Then the normals are filtered again with the kept faces held, and the
                     // moved vertices fitted to that field.
-                    let (held, again) = refilter_held(
+                    normals = refilter_held(
                         problem,
                         alpha,
                         r,
@@ -1175,8 +1175,6 @@ fn run_rule(
                         progress,
                         &mut report,
                     )?;
-                    normals = again;
-                    report.held_faces = Some(held);
                     kept = keep_unmoved(problem, &normals, &mut positions, &unmoved);
                 }
             }
@@ -1219,7 +1217,7 @@ fn run_rule(
                     // held to theirs, which are the input's, and the moved vertices fitted
                     // to that field.
                     let refined = problem.refined(positions.clone());
-                    let (held, again) = refilter_held(
+                    normals = refilter_held(
                         &refined,
                         alpha * REFINE_ALPHA_FACTOR,
                         r,
@@ -1229,8 +1227,6 @@ fn run_rule(
                         progress,
                         &mut report,
                     )?;
-                    normals = again;
-                    report.held_faces = Some(held);
                     kept = keep_unmoved(problem, &normals, &mut positions, &unmoved);
                 }
             }
@@ -1608,8 +1604,8 @@ fn keep_unmoved(
 /// and r from `problem`'s input normals, with the fidelity of eq. (8) raised on the faces
 /// whose three vertices `unmoved` keeps and lowered on the others
 /// ([`crate::params::held_face_weights`]). On `device` where the backend is the GPU
-/// ([`crate::gpu::filter_weighted`]), else on the CPU. Returns how many faces were held and
-/// the filtered normals; the iterations and times go to `report`.
+/// ([`crate::gpu::filter_weighted`]), else on the CPU. Returns the filtered normals; how
+/// many faces were held (`held_faces`), the iterations and the times go to `report`.
 #[allow(clippy::too_many_arguments)]
 fn refilter_held(
     problem: &Problem,
@@ -1620,7 +1616,7 @@ fn refilter_held(
     device: Option<&crate::gpu::GpuContext>,
     progress: &mut dyn FnMut(usize),
     report: &mut DenoiseReport,
-) -> Result<(usize, Vec<V3>)> {
+) -> Result<Vec<V3>> {
     let weights = crate::params::held_face_weights(&problem.faces, unmoved);
     let held = weights
         .iter()
@@ -1655,7 +1651,8 @@ fn refilter_held(
     report.cg_max_residual = report.cg_max_residual.max(f.cg_max_residual);
     report.setup_seconds += f.setup_seconds;
     report.filter_seconds += f.iterate_seconds;
-    Ok((held, normals))
+    report.held_faces = Some(held);
+    Ok(normals)
 }
 
 /// The vertex update's face floors for one pass ([`crate::vertex_update::trust_floors`], read

@@ -2164,6 +2164,30 @@ fn the_faces_of_three_kept_vertices_are_held_and_the_others_freed() {
     const { assert!(params::HELD_FACE_WEIGHT > 1.0 && params::FREE_FACE_WEIGHT < 1.0) };
 }
 
+/// The rule's run with the impulses' second filtering and without it
+/// (`DenoiseOptions::hold_kept_faces`): the first held some faces and the second none, and
+/// both kept, read again and put back the same vertices, at their input positions, so only
+/// the field the moved ones fit changed.
+fn with_and_without_held_faces(
+    problem: &Problem,
+) -> (tvdenoise::denoise::Denoised, tvdenoise::denoise::Denoised) {
+    let held = run_default(problem);
+    let r = &held.report;
+    let n_held = r.held_faces.expect("filtered again");
+    assert!(n_held > 0 && n_held < r.n_faces, "{r:?}");
+    let opts = tvdenoise::denoise::DenoiseOptions {
+        holdout: false,
+        hold_kept_faces: false,
+        ..Default::default()
+    };
+    let first = tvdenoise::denoise::run(problem, &opts, None, &mut |_| {}).expect("run");
+    assert!(first.report.held_faces.is_none(), "{:?}", first.report);
+    assert_eq!(first.report.impulse_kept, r.impulse_kept);
+    assert_eq!(first.report.reread_moved, r.reread_moved);
+    assert_eq!(first.report.put_back, r.put_back);
+    (held, first)
+}
+
 #[test]
 fn where_the_kept_vertices_are_read_again_the_normals_filtered_with_their_faces_held_fit_better() {
     // A lens of 1k vertices (`generate lens --n 12`) with 20% of them moved by σ = 0.3 (seed
@@ -2172,21 +2196,8 @@ fn where_the_kept_vertices_are_read_again_the_normals_filtered_with_their_faces_
     let clean = generate::lens(1.0 / 12.0);
     let input = moved_fifth(&clean);
     let problem = Problem::new(&input, "lens").expect("problem");
-    let held = run_default(&problem);
-    let r = &held.report;
-    assert!(r.reread_moved.is_some(), "{r:?}");
-    let n_held = r.held_faces.expect("filtered again");
-    assert!(n_held > 0 && n_held < r.n_faces, "{r:?}");
-    let opts = tvdenoise::denoise::DenoiseOptions {
-        holdout: false,
-        hold_kept_faces: false,
-        ..Default::default()
-    };
-    let first = tvdenoise::denoise::run(&problem, &opts, None, &mut |_| {}).expect("run");
-    assert!(first.report.held_faces.is_none(), "{:?}", first.report);
-    // The same vertices kept, at their input positions: only the field they fit changed.
-    assert_eq!(first.report.impulse_kept, r.impulse_kept);
-    assert_eq!(first.report.reread_moved, r.reread_moved);
+    let (held, first) = with_and_without_held_faces(&problem);
+    assert!(held.report.reread_moved.is_some(), "{:?}", held.report);
     let (after, before) = (
         msae_deg(held, &input, &clean),
         msae_deg(first, &input, &clean),
@@ -2205,21 +2216,9 @@ fn where_the_candidates_are_put_back_the_normals_filtered_again_with_the_kept_fa
     let clean = generate::lens(1.0 / 12.0);
     let input = impulsive(&clean, 0.1, 37);
     let problem = Problem::new(&input, "lens").expect("problem");
-    let held = run_default(&problem);
+    let (held, first) = with_and_without_held_faces(&problem);
     let r = &held.report;
     assert!(r.put_back.is_some() && r.reread_moved.is_none(), "{r:?}");
-    let n_held = r.held_faces.expect("filtered again");
-    assert!(n_held > 0 && n_held < r.n_faces, "{r:?}");
-    let opts = tvdenoise::denoise::DenoiseOptions {
-        holdout: false,
-        hold_kept_faces: false,
-        ..Default::default()
-    };
-    let first = tvdenoise::denoise::run(&problem, &opts, None, &mut |_| {}).expect("run");
-    assert!(first.report.held_faces.is_none(), "{:?}", first.report);
-    // The same vertices kept and put back: only the field the moved ones fit changed.
-    assert_eq!(first.report.impulse_kept, r.impulse_kept);
-    assert_eq!(first.report.put_back, r.put_back);
     let (after, before) = (
         msae_deg(held, &input, &clean),
         msae_deg(first, &input, &clean),
