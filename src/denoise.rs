@@ -637,6 +637,14 @@ impl DenoiseReport {
         self.n_vertices < crate::params::COARSE_VERTICES
             && (self.alpha_estimated || self.r_estimated)
     }
+
+    /// Whether the hold-out check's candidate `c` saw nothing of what made this (the rule's)
+    /// output: the output read sparse impulses, put candidates back and filtered again with
+    /// the kept faces held, and `c`'s held-out runs kept no vertex. Its score then says nothing
+    /// of the output, and the check is refused ([`crate::holdout::Selection::refused`]).
+    pub fn unseen_by(&self, c: &crate::holdout::Candidate) -> bool {
+        !c.kept && self.put_back.is_some() && self.held_faces.is_some()
+    }
 }
 
 /// The result of a run: the denoised positions (input frame), the filtered normals and the
@@ -732,16 +740,15 @@ pub fn run(
         return Ok(rule);
     }
     let c = selection.candidates[selection.chosen];
-    // Where the rule's output read sparse impulses, put candidates back and filtered again
-    // with the kept faces held, and the chosen candidate's held-out runs kept none, those runs
-    // had none of that: their scores say nothing of the output, and the rule's output stays.
-    let unseen = !c.kept && rule.report.put_back.is_some() && rule.report.held_faces.is_some();
-    if unseen {
-        let mut rule = rule;
-        let mut selection = selection;
+    // The rule's output stays, the check refused.
+    let refuse = |mut rule: Denoised, mut selection: crate::holdout::Selection| {
         selection.refused = true;
         rule.report.holdout = Some(selection);
-        return Ok(rule);
+        Ok(rule)
+    };
+    // Where the chosen candidate's held-out runs had none of what made the rule's output.
+    if rule.report.unseen_by(&c) {
+        return refuse(rule, selection);
     }
     let chosen = DenoiseOptions {
         alpha: Some(c.alpha),
@@ -755,13 +762,7 @@ pub fn run(
     let lost_keep = |o: &Denoised| c.kept && o.report.impulse_kept.is_none();
     let mut out = match rerun {
         Ok(o) if !lost_keep(&o) => o,
-        _ => {
-            let mut rule = rule;
-            let mut selection = selection;
-            selection.refused = true;
-            rule.report.holdout = Some(selection);
-            return Ok(rule);
-        }
+        _ => return refuse(rule, selection),
     };
     out.report.rule = Some(Box::new(rule.report));
     out.report.alpha_estimated = true;

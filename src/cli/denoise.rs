@@ -357,7 +357,7 @@ fn print_summary(s: &Summary) {
             h.seconds,
             if h.chosen == 0 {
                 "the rule's alpha and r kept".to_string()
-            } else if h.refused && !c.kept && r.held_faces.is_some() && r.put_back.is_some() {
+            } else if h.refused && r.unseen_by(&c) {
                 format!(
                     "alpha = {:.4}, r = {:.4} scored best, but its held-out runs kept no unmoved vertex where the output kept them, put candidates back and filtered again with their faces held: the rule's output kept",
                     c.alpha, c.r
