@@ -128,6 +128,12 @@ pub struct DenoiseOptions {
     /// impulses), the same from the output's normals, at α × [`REFINE_ALPHA_FACTOR`] as a
     /// refinement pass. Off, they are fitted to the first filtering's. On by default.
     pub hold_kept_faces: bool,
+    /// With α and r both estimated, leave an input that reads clean as it is
+    /// ([`crate::params::Estimate::reads_clean`]: neighbouring umbrella offsets agree, as the
+    /// surface's own shape makes them, not as noise does; not in the paper): the output is the
+    /// input, nothing filtered ([`DenoiseReport::reads_clean`]). On by default; off, such an
+    /// input is denoised as any other (`--denoise-clean`).
+    pub leave_clean: bool,
 }
 
 impl Default for DenoiseOptions {
@@ -153,6 +159,7 @@ impl Default for DenoiseOptions {
             holdout: true,
             reread_kept: true,
             hold_kept_faces: true,
+            leave_clean: true,
         }
     }
 }
@@ -305,6 +312,18 @@ impl Problem {
         );
         let (height_noise, height_tail) = crate::params::height_noise_and_tail(&offsets);
         let offset_kurtosis = crate::params::offset_kurtosis(&offsets);
+        // Read along the input's own vertex normals: the smoothed ones of a coarse mesh bend
+        // its offsets with its neighbours' shape.
+        let offset_coherence = crate::params::offset_coherence(
+            &topology.edges,
+            &crate::params::umbrella_offsets(
+                &topology,
+                &positions,
+                &mesh.faces,
+                &geometry.areas,
+                &normals_in,
+            ),
+        );
         let residual = crate::params::detrended(&topology, &mesh.faces, &offsets);
         let (spike_count, spike_share) = crate::params::spike_count_and_share(
             &crate::params::spikes(&topology, &mesh.faces, &residual),
@@ -324,6 +343,7 @@ impl Problem {
                 height_noise,
                 height_tail,
                 offset_kurtosis,
+                offset_coherence,
                 spike_count,
                 spike_share,
                 fitted_height_noise: crate::params::fitted_height_noise(
@@ -575,6 +595,10 @@ pub struct DenoiseReport {
     /// was estimated: the rule's readings rest on few vertices, and some such inputs came out
     /// worse than they went in (the summary's `caution:` line says so).
     pub coarse: bool,
+    /// Where the input read clean and was left as it is ([`DenoiseOptions::leave_clean`]): its
+    /// [`crate::params::Estimate::offset_coherence`]. Nothing was filtered, and the output's
+    /// positions are the input's.
+    pub reads_clean: Option<f64>,
     /// Whether α / r came from the estimate (true) or the user (false).
     pub alpha_estimated: bool,
     pub r_estimated: bool,
@@ -688,7 +712,8 @@ pub fn denoise(mesh: &Mesh, opts: &DenoiseOptions) -> Result<Mesh> {
 /// Runs the method on a prepared problem. `gpu` is the device to use for the GPU backend
 /// (one is opened when `None`); `progress(k)` is called after each ALM iteration.
 ///
-/// With α and r both estimated, the rule's run is followed by the hold-out check
+/// With α and r both estimated, an input that reads clean is left as it is
+/// ([`DenoiseOptions::leave_clean`]); elsewhere the rule's run is followed by the hold-out check
 /// ([`crate::holdout`]) where it applies; where it takes another candidate, the method runs
 /// again with that α and r (as if given), and [`DenoiseReport::holdout`] says so.
 pub fn run(
@@ -697,6 +722,10 @@ pub fn run(
     gpu: Option<&crate::gpu::GpuContext>,
     progress: &mut dyn FnMut(usize),
 ) -> Result<Denoised> {
+    opts.validate()?;
+    if leaves_clean(problem, opts) {
+        return Ok(left_clean(problem, opts));
+    }
     let Some(mode) = crate::holdout::applies(problem, opts) else {
         return run_rule(problem, opts, gpu, progress);
     };
@@ -772,18 +801,11 @@ pub fn run(
     Ok(out)
 }
 
-/// [`run`] without the hold-out check: the rule's α and r (after its restarts) or the
-/// options'.
-fn run_rule(
-    problem: &Problem,
-    opts: &DenoiseOptions,
-    gpu: Option<&crate::gpu::GpuContext>,
-    progress: &mut dyn FnMut(usize),
-) -> Result<Denoised> {
-    opts.validate()?;
+/// The report's counts of the mesh and the options' settings, with the α and r a run on
+/// `problem` starts from ([`Problem::parameters`]).
+fn base_report(problem: &Problem, opts: &DenoiseOptions) -> DenoiseReport {
     let (alpha, r) = problem.parameters(opts);
-    opts.filter_params(alpha, r).validate()?;
-    let mut report = DenoiseReport {
+    DenoiseReport {
         n_vertices: problem.topology.n_vertices,
         n_faces: problem.topology.n_faces,
         n_edges: problem.topology.edges.len(),
@@ -806,7 +828,60 @@ fn run_rule(
         drift_factor: opts.drift_factor,
         vertex_iterations: opts.vertex_iterations,
         ..Default::default()
-    };
+    }
+}
+
+/// Whether a run leaves `problem` as it is ([`DenoiseOptions::leave_clean`]): α and r both
+/// left to the rule, and the input reads clean; a shape of planes (flatness 0.5 and up) only
+/// where some of its vertices stand exactly on planes too ([`crate::params::exactly_unmoved`]).
+/// There the creases make the offsets agree whatever faint noise does on the planes, and the
+/// filter flattens the planes again: fandisk under σ = 0.02 reads 0.31, and its output is
+/// 0.81° from an input at 2.24°; clean, it reads 0.32 with 3,347 of its 6,475 vertices exact.
+pub fn leaves_clean(problem: &Problem, opts: &DenoiseOptions) -> bool {
+    opts.leave_clean
+        && opts.alpha.is_none()
+        && opts.r.is_none()
+        && problem.estimate.reads_clean()
+        && (problem.estimate.flatness < 0.5
+            || crate::params::exactly_unmoved(
+                &problem.topology,
+                &problem.faces,
+                &problem.positions,
+                &problem.geometry.normals,
+            )
+            .contains(&true))
+}
+
+/// The input as it is, where it reads clean ([`leaves_clean`]): its positions and normals,
+/// and a report that says why nothing was filtered.
+fn left_clean(problem: &Problem, opts: &DenoiseOptions) -> Denoised {
+    let mut report = base_report(problem, opts);
+    report.reads_clean = Some(problem.estimate.offset_coherence);
+    report.converged = true;
+    report.backend = "none".into();
+    report.solver = "none".into();
+    // The output is the input: the caution of a coarse input's estimated parameters has
+    // nothing to say of it.
+    report.coarse = false;
+    Denoised {
+        positions: problem.input_positions.clone(),
+        normals: problem.geometry.normals.clone(),
+        report,
+    }
+}
+
+/// [`run`] without the hold-out check: the rule's α and r (after its restarts) or the
+/// options'.
+fn run_rule(
+    problem: &Problem,
+    opts: &DenoiseOptions,
+    gpu: Option<&crate::gpu::GpuContext>,
+    progress: &mut dyn FnMut(usize),
+) -> Result<Denoised> {
+    opts.validate()?;
+    let (alpha, r) = problem.parameters(opts);
+    opts.filter_params(alpha, r).validate()?;
+    let mut report = base_report(problem, opts);
     report.coarse = report.reads_coarse();
     // `auto` takes a real GPU only: a software adapter (lavapipe) is slower than the CPU path.
     let owned: Option<crate::gpu::GpuContext>;

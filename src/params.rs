@@ -136,6 +136,9 @@ pub struct Estimate {
     pub height_tail: f64,
     /// [`offset_kurtosis`] of the input ([`SPIKY_KURTOSIS`]).
     pub offset_kurtosis: f64,
+    /// [`offset_coherence`] of the input: over [`CLEAN_COHERENCE`] it reads clean
+    /// ([`Estimate::reads_clean`]).
+    pub offset_coherence: f64,
     /// The share of the input's vertices that stand alone off the surface ([`spikes`] of its
     /// umbrella offsets).
     pub spike_share: f64,
@@ -184,6 +187,13 @@ impl Estimate {
     /// lengths): the default runs [`TANGENTIAL_EXTRA_PASSES`] more refinement passes.
     pub fn tangential_noise(&self) -> bool {
         !self.impulsive && self.tangential_ratio() >= TANGENTIAL_NOISE_RATIO
+    }
+
+    /// Whether the input reads clean: neighbouring umbrella offsets agree as the surface's own
+    /// shape makes them, not as noise does ([`Estimate::offset_coherence`] over
+    /// [`CLEAN_COHERENCE`]).
+    pub fn reads_clean(&self) -> bool {
+        self.offset_coherence > CLEAN_COHERENCE
     }
 
     /// What the rule took the surface for, in words (the class with the larger weight).
@@ -939,6 +949,8 @@ pub struct InputStatistics {
     pub height_tail: f64,
     /// [`offset_kurtosis`] of the input's umbrella offsets.
     pub offset_kurtosis: f64,
+    /// [`offset_coherence`] of the input's umbrella offsets.
+    pub offset_coherence: f64,
     /// [`spike_count_and_share`] of the input's umbrella offsets.
     pub spike_count: usize,
     pub spike_share: f64,
@@ -1037,6 +1049,7 @@ pub fn estimate(stats: InputStatistics, jump_magnitudes: &mut [f64]) -> Estimate
         detrended_height_noise: stats.detrended_height_noise,
         height_tail: stats.height_tail,
         offset_kurtosis: stats.offset_kurtosis,
+        offset_coherence: stats.offset_coherence,
         spike_share: stats.spike_share,
         spiky,
         spiky_by_kurtosis,
@@ -1149,6 +1162,47 @@ pub fn offset_kurtosis(offsets: &[Option<f64>]) -> f64 {
         0.0
     }
 }
+
+/// How alike the umbrella offsets ([`umbrella_offsets`]) of neighbouring vertices are: their
+/// correlation over the mesh's `edges`, each edge read both ways (edges with an end that has
+/// no offset are left out). Noise drawn at every vertex apart makes neighbours disagree: an
+/// offset is the vertex's own noise less the mean of its neighbours', so two neighbours of
+/// valence six share −1/6 of each one's noise and 1/36 of their two common neighbours', a
+/// correlation of −0.24. The surface's own shape (its curvature, its detail, its creases)
+/// changes little from one vertex to the next and makes them agree. Gaussian noise read
+/// −0.24 on a noisy sphere, under σ = 0.1 at most 0.22 (a coarse ant); the clean meshes at
+/// hand read 0.31–0.88 ([`CLEAN_COHERENCE`]). 0 where fewer than two offsets are read or they
+/// do not vary.
+pub fn offset_coherence(edges: &[[u32; 2]], offsets: &[Option<f64>]) -> f64 {
+    let pairs = || {
+        edges.iter().filter_map(|&[a, b]| {
+            let oa = (*offsets.get(a as usize)?)?;
+            let ob = (*offsets.get(b as usize)?)?;
+            Some((oa, ob))
+        })
+    };
+    let (count, sum) = pairs().fold((0usize, 0.0), |(c, s), (a, b)| (c + 1, s + a + b));
+    if count < 2 {
+        return 0.0;
+    }
+    let mean = sum / (2 * count) as f64;
+    let (cross, squares) = pairs().fold((0.0, 0.0), |(c, q), (a, b)| {
+        let (a, b) = (a - mean, b - mean);
+        (c + a * b, q + 0.5 * (a * a + b * b))
+    });
+    if squares > 0.0 {
+        cross / squares
+    } else {
+        0.0
+    }
+}
+
+/// An input whose [`offset_coherence`] is over this reads clean: its offsets are the
+/// surface's own shape, not noise, and the default leaves it as it is
+/// ([`crate::denoise::DenoiseOptions::leave_clean`]). Measured on every input of the sets
+/// (README, "Nearly clean inputs"): under the noise (σ = 0.1–0.3 and impulsive noise,
+/// 525 inputs) at most 0.28 (a coarse ant with 5% moved); the 12 clean meshes at hand 0.31–0.88.
+pub const CLEAN_COHERENCE: f64 = 0.3;
 
 /// Sparse impulsive noise on a smooth shape with detail at the impulses' scale: an input that
 /// reads neither impulsive nor spiky by its spike share reads [`Estimate::spiky`] where its

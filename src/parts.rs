@@ -70,6 +70,8 @@ pub struct PartSummary {
     pub converged: bool,
     /// [`crate::denoise::DenoiseReport::coarse`] of the part.
     pub coarse: bool,
+    /// [`crate::denoise::DenoiseReport::reads_clean`] of the part: left as it is.
+    pub reads_clean: Option<f64>,
 }
 
 impl Prepared {
@@ -273,6 +275,7 @@ fn merge_reports(
             iterations: r.iterations,
             converged: r.converged,
             coarse: r.coarse,
+            reads_clean: r.reads_clean,
         })
         .collect();
     out.coarse = reports.iter().any(|r| r.coarse);

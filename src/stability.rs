@@ -70,6 +70,10 @@ pub struct Stability {
     pub perturbed: Vec<StabilityRun>,
     /// The noisy input's MSAE against the clean mesh, where one was given.
     pub input_msae_deg: Option<f64>,
+    /// Whether the default left the input as it is, read clean
+    /// ([`crate::denoise::DenoiseOptions::leave_clean`]): its output uses no α or r, so there
+    /// is nothing to perturb (no perturbed runs, and it is stable).
+    pub left_clean: bool,
 }
 
 impl Stability {
@@ -124,6 +128,37 @@ pub fn stability(
     // parts), that is the problem it ran on, not prepared again.
     let prepared = Prepared::new(noisy, context, opts)?;
     let default_run: Denoised = prepared.run(opts, None, &mut |_| {})?;
+    let estimated = default_run.report.alpha_estimated && default_run.report.r_estimated;
+    let (eps, passes) = (default_run.report.eps, default_run.report.output_passes);
+    if default_run.report.reads_clean.is_some() && default_run.report.parts.is_empty() {
+        let mesh = Mesh::new(default_run.positions, noisy.faces.clone());
+        let msae_deg = match clean {
+            Some(c) => Some(metrics::mean_face_normal_angle(&mesh, c)?),
+            None => None,
+        };
+        let run = StabilityRun {
+            parameter: "none",
+            factor: 1.0,
+            alpha: default_run.report.alpha,
+            r: default_run.report.r,
+            angle_to_base_deg: 0.0,
+            msae_deg,
+            msae_change: msae_deg.map(|_| 0.0),
+            iterations: 0,
+            converged: true,
+        };
+        return Ok(Stability {
+            step,
+            eps,
+            passes,
+            estimated,
+            default: run,
+            base: run,
+            perturbed: Vec::new(),
+            input_msae_deg,
+            left_clean: true,
+        });
+    }
     let (alpha, r) = (default_run.report.alpha, default_run.report.r);
     let explicit = DenoiseOptions {
         alpha: Some(alpha),
@@ -202,8 +237,6 @@ pub fn stability(
         .map(|(m, p, f, d)| run_of(m, d, p, *f))
         .collect::<Result<Vec<_>>>()?;
     let base = run_of(&base_mesh, &base_done, "none", 1.0)?;
-    let estimated = default_run.report.alpha_estimated && default_run.report.r_estimated;
-    let (eps, passes) = (default_run.report.eps, default_run.report.output_passes);
     let default_mesh = Mesh::new(default_run.positions, noisy.faces.clone());
     let default = run_of(&default_mesh, &default_run.report, "none", 1.0)?;
     Ok(Stability {
@@ -215,5 +248,6 @@ pub fn stability(
         base,
         perturbed,
         input_msae_deg,
+        left_clean: false,
     })
 }

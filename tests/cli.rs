@@ -758,3 +758,33 @@ fn stability_reports_the_runs_at_alpha_and_r_plus_minus_five_percent() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("step"));
 }
+
+#[test]
+fn a_clean_input_is_written_back_as_it_is_and_the_summary_says_why() {
+    use tvdenoise::mesh::io::{read_mesh, write_mesh, WriteOptions};
+    let clean = tvdenoise::generate::sphere(24);
+    let input = tmp("clean_sphere.obj");
+    let out = tmp("clean_sphere_out.obj");
+    let _ = std::fs::remove_file(&input);
+    write_mesh(&input, &clean, &WriteOptions::default()).unwrap();
+    let written = read_mesh(&input).unwrap();
+    let text = denoise_stdout(&input, &out, &[]);
+    assert!(
+        text.contains("clean: ")
+            && text.contains("the output is the input, nothing filtered")
+            && !text.contains("normal filter:"),
+        "{text}"
+    );
+    assert_eq!(read_mesh(&out).unwrap().positions, written.positions);
+    let v: serde_json::Value =
+        serde_json::from_str(&denoise_stdout(&input, &out, &["--json"])).unwrap();
+    assert!(v["reads_clean"].as_f64().unwrap() > tvdenoise::params::CLEAN_COHERENCE);
+    assert_eq!(v["iterations"], 0);
+    // `--denoise-clean` filters it as any other input.
+    let text = denoise_stdout(&input, &out, &["--denoise-clean"]);
+    assert!(
+        !text.contains("clean: ") && text.contains("normal filter:"),
+        "{text}"
+    );
+    assert_ne!(read_mesh(&out).unwrap().positions, written.positions);
+}

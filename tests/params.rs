@@ -2259,3 +2259,94 @@ fn where_more_were_moved_than_taken_the_kept_vertices_are_read_again_and_the_out
     // Measured 1.557° kept once, 1.074° read again (input 7.54°).
     assert!(after < 0.8 * before, "{before:.3}° -> {after:.3}°");
 }
+
+#[test]
+fn neighbouring_offsets_of_noise_disagree_and_of_a_shape_agree() {
+    let path = [[0u32, 1], [1, 2], [2, 3]];
+    let alternating = [Some(1.0), Some(-1.0), Some(1.0), Some(-1.0)];
+    assert!((params::offset_coherence(&path, &alternating) + 1.0).abs() < 1e-12);
+    // 1, 2, 3, 4 about their mean 2.5: Σ a·b = 1.25 over Σ (a² + b²) / 2 = 2.75.
+    let ramp = [Some(1.0), Some(2.0), Some(3.0), Some(4.0)];
+    assert!((params::offset_coherence(&path, &ramp) - 1.25 / 2.75).abs() < 1e-12);
+    // An end without an offset leaves its edges out: one edge read is too few.
+    assert_eq!(
+        params::offset_coherence(&path, &[Some(1.0), Some(2.0), None, None]),
+        0.0
+    );
+    assert_eq!(params::offset_coherence(&path, &[Some(2.0); 4]), 0.0);
+    assert_eq!(params::offset_coherence(&[], &[]), 0.0);
+    // On a mesh: the clean sphere's offsets follow its triangulation from vertex to vertex;
+    // noise along the normals makes neighbours disagree by about −0.24 (valence six).
+    let clean = generate::sphere(24);
+    let c = estimate(&clean).offset_coherence;
+    assert!(c > params::CLEAN_COHERENCE, "clean sphere: {c}");
+    for sigma in [0.1, 0.3] {
+        let n = estimate(&noisy(&clean, sigma, NoiseMode::Normal, 4)).offset_coherence;
+        assert!((-0.3..-0.15).contains(&n), "sphere under σ = {sigma}: {n}");
+    }
+}
+
+/// A run of the method on `mesh` with `opts` (one problem, no parts).
+fn run_on(mesh: &Mesh, opts: &tvdenoise::DenoiseOptions) -> tvdenoise::denoise::Denoised {
+    let problem = Problem::new(mesh, "test").expect("problem");
+    tvdenoise::denoise::run(&problem, opts, None, &mut |_| {}).expect("run")
+}
+
+#[test]
+fn an_input_that_reads_clean_is_left_as_it_is() {
+    let clean = generate::sphere(24);
+    let opts = tvdenoise::DenoiseOptions::default();
+    let left = run_on(&clean, &opts);
+    assert_eq!(left.positions, clean.positions, "the output is the input");
+    assert!(left
+        .report
+        .reads_clean
+        .is_some_and(|c| c > params::CLEAN_COHERENCE));
+    assert_eq!(left.report.iterations, 0);
+    // Filtered anyway (`--denoise-clean`, or α and r given), the clean sphere moves: what the
+    // gate spares it.
+    let filtered = run_on(
+        &clean,
+        &tvdenoise::DenoiseOptions {
+            leave_clean: false,
+            ..opts.clone()
+        },
+    );
+    assert!(filtered.report.reads_clean.is_none());
+    let moved = msae_deg(filtered.clone(), &clean, &clean);
+    assert!(moved > 0.01, "filtered, the clean sphere moved {moved} deg");
+    let given = run_on(
+        &clean,
+        &tvdenoise::DenoiseOptions {
+            alpha: Some(filtered.report.alpha),
+            r: Some(filtered.report.r),
+            ..opts.clone()
+        },
+    );
+    assert!(given.report.reads_clean.is_none());
+    assert_ne!(given.positions, clean.positions);
+    // Under the noise it is filtered.
+    let input = noisy(&clean, 0.1, NoiseMode::Normal, 4);
+    let out = run_on(&input, &opts);
+    assert!(out.report.reads_clean.is_none());
+    assert!(msae_deg(out, &input, &clean) < msae_deg_of(&input, &clean));
+}
+
+#[test]
+fn a_shape_of_planes_reads_clean_only_where_some_vertices_stand_exactly_on_planes() {
+    // The lens's rim makes its offsets agree (0.31 clean), and faint noise on its caps hardly
+    // changes that (0.31 under σ = 0.005), but it leaves no vertex exactly on a plane: that
+    // input is filtered, the clean one left as it is.
+    let clean = generate::lens(1.0 / 24.0);
+    let opts = tvdenoise::DenoiseOptions::default();
+    let e = estimate(&clean);
+    assert!(e.flatness >= 0.5 && e.reads_clean(), "{e:?}");
+    let left = run_on(&clean, &opts);
+    assert_eq!(left.positions, clean.positions);
+    let faint = noisy(&clean, 0.005, NoiseMode::Normal, 1);
+    let e = estimate(&faint);
+    assert!(e.flatness >= 0.5 && e.reads_clean(), "{e:?}");
+    let out = run_on(&faint, &opts);
+    assert!(out.report.reads_clean.is_none());
+    assert_ne!(out.positions, faint.positions);
+}

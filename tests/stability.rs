@@ -125,3 +125,27 @@ fn a_bad_step_or_a_clean_mesh_of_other_faces_is_an_error() {
     .unwrap_err();
     assert!(matches!(err, Error::Mismatch { .. }), "{err:?}");
 }
+
+#[test]
+fn an_input_left_clean_has_nothing_to_perturb() {
+    let clean = generate::sphere(24);
+    let res = stability(
+        &clean,
+        Some(&clean),
+        &DenoiseOptions::default(),
+        STEP,
+        "clean",
+    )
+    .unwrap();
+    assert!(res.left_clean && res.perturbed.is_empty());
+    assert_eq!(res.default.msae_deg, Some(0.0));
+    assert_eq!(res.stable(), Some(true));
+    // Filtered anyway, it is perturbed as any other input.
+    let opts = DenoiseOptions {
+        leave_clean: false,
+        ..DenoiseOptions::default()
+    };
+    let res = stability(&clean, Some(&clean), &opts, STEP, "clean").unwrap();
+    assert!(!res.left_clean && res.perturbed.len() == 4);
+    assert!(res.default.msae_deg.unwrap() > 0.0);
+}

@@ -112,6 +112,11 @@ pub struct MethodArgs {
     /// hold out in several). See README "The hold-out check".
     #[arg(long = "no-holdout")]
     pub no_holdout: bool,
+    /// Filter an input that reads clean too: by default, with alpha and r both estimated, an
+    /// input whose neighbouring vertices' offsets agree as a surface's own shape makes them
+    /// (not as noise does) is left as it is. See README "Nearly clean inputs".
+    #[arg(long = "denoise-clean")]
+    pub denoise_clean: bool,
 }
 
 impl MethodArgs {
@@ -130,6 +135,7 @@ impl MethodArgs {
             trust_faces: !self.plain_vertex_update,
             passes: self.passes,
             holdout: !self.no_holdout,
+            leave_clean: !self.denoise_clean,
             ..DenoiseOptions::default()
         })
     }
@@ -397,6 +403,7 @@ fn print_summary(s: &Summary) {
                 (p.impulse_restart, ", impulse restart"),
                 (p.impulse_kept.is_some(), ", unmoved vertices kept"),
                 (p.coarse, ", coarse"),
+                (p.reads_clean.is_some(), ", read clean and left as it is"),
             ]
             .iter()
             .filter(|(on, _)| *on)
@@ -417,6 +424,39 @@ fn print_summary(s: &Summary) {
         }
     }
     println!("backend: {}, solver: {}", r.backend, r.solver);
+    // Where nothing was filtered, the `clean:` line above says why.
+    if r.reads_clean.is_none() || !r.parts.is_empty() {
+        print_filter_line(r);
+    }
+    if let Some(f) = &r.fold_repair {
+        println!(
+            "fold repair: {} input normals turned back; {} folded faces after the vertex update, {} left after {} rounds",
+            r.n_folded_input, f.folded_before, f.folded_after, f.rounds
+        );
+    }
+    if let Some(g) = &r.gpu_stats {
+        println!(
+            "gpu: {:.1} dispatches and {:.2} readbacks per ALM iteration; vertex update {} dispatches, {} readbacks",
+            g.dispatches_per_iteration(),
+            g.readbacks_per_iteration(),
+            g.vertex_dispatches,
+            g.vertex_readbacks
+        );
+    }
+    let holdout = r.holdout.as_ref().map_or(String::new(), |h| {
+        format!(", hold-out check {:.3} s", h.seconds)
+    });
+    println!(
+        "time: read {:.3} s, prepare {:.3} s, setup {:.3} s, filter {:.3} s, vertex update ({} iterations) {:.3} s{holdout}, write {:.3} s, total {:.3} s",
+        s.read_seconds, r.prepare_seconds, r.setup_seconds, r.filter_seconds, r.vertex_iterations, r.vertex_seconds, s.write_seconds, s.total_seconds
+    );
+    if let Some(p) = s.peak_memory_bytes {
+        println!("peak memory: {}", resources::mib(p));
+    }
+}
+
+/// The summary's `normal filter:` line: passes, ALM and CG iterations, the last change.
+fn print_filter_line(r: &tvdenoise::DenoiseReport) {
     let mut held = match r.min_iterations {
         0 => String::new(),
         m => format!(", no stop before iteration {m}"),
@@ -444,31 +484,6 @@ fn print_summary(s: &Summary) {
         r.cg_iterations,
         r.cg_max_residual
     );
-    if let Some(f) = &r.fold_repair {
-        println!(
-            "fold repair: {} input normals turned back; {} folded faces after the vertex update, {} left after {} rounds",
-            r.n_folded_input, f.folded_before, f.folded_after, f.rounds
-        );
-    }
-    if let Some(g) = &r.gpu_stats {
-        println!(
-            "gpu: {:.1} dispatches and {:.2} readbacks per ALM iteration; vertex update {} dispatches, {} readbacks",
-            g.dispatches_per_iteration(),
-            g.readbacks_per_iteration(),
-            g.vertex_dispatches,
-            g.vertex_readbacks
-        );
-    }
-    let holdout = r.holdout.as_ref().map_or(String::new(), |h| {
-        format!(", hold-out check {:.3} s", h.seconds)
-    });
-    println!(
-        "time: read {:.3} s, prepare {:.3} s, setup {:.3} s, filter {:.3} s, vertex update ({} iterations) {:.3} s{holdout}, write {:.3} s, total {:.3} s",
-        s.read_seconds, r.prepare_seconds, r.setup_seconds, r.filter_seconds, r.vertex_iterations, r.vertex_seconds, s.write_seconds, s.total_seconds
-    );
-    if let Some(p) = s.peak_memory_bytes {
-        println!("peak memory: {}", resources::mib(p));
-    }
 }
 
 /// The summary's `caution:` line for a coarse input ([`tvdenoise::DenoiseReport::coarse`]).
@@ -532,6 +547,12 @@ fn curved_search(r: &tvdenoise::DenoiseReport) -> String {
 /// the rule's own ([`tvdenoise::DenoiseReport::rule`]).
 fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
     let mut out = Vec::new();
+    if let Some(c) = r.reads_clean {
+        out.push(format!(
+            "clean: neighbouring vertices' offsets from their neighbours' mean agree (correlation {c:.2}, over {}; noise makes them disagree, about -0.24), as the surface's own shape makes them: the input reads clean, and the output is the input, nothing filtered. To filter it anyway give --denoise-clean, or --alpha and --r",
+            tvdenoise::params::CLEAN_COHERENCE
+        ));
+    }
     if let Some(c) = r.curved_share {
         out.push(format!(
             "planes: {:.1}% of the first pass's output is off its dominant planes (crease bands left out){}",

@@ -87,6 +87,9 @@ struct RunSummary {
 struct StabilityChild {
     base: StabilityChildRun,
     perturbed: Vec<StabilityChildRun>,
+    /// The input read clean and was left as it is: no α or r to perturb.
+    #[serde(default)]
+    left_clean: bool,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -308,6 +311,15 @@ fn stability_child(
         .base
         .msae_deg
         .ok_or("stability printed no MSAE of its base run")?;
+    if s.left_clean {
+        return Ok(StabilityResult {
+            base_msae_deg,
+            worst_parameter: "none".into(),
+            worst_factor: 1.0,
+            worst_msae_change: 0.0,
+            stable: true,
+        });
+    }
     let changes: Vec<(&StabilityChildRun, f64)> = s
         .perturbed
         .iter()

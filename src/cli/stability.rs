@@ -77,6 +77,10 @@ fn text(name: &str, res: &Stability) -> String {
         l + "\n"
     };
     s += &line("default:", &res.default);
+    if res.left_clean {
+        return s
+            + "the input reads clean and the default left it as it is: its output uses no alpha or r, so there is nothing to perturb (stable), and it is its input (not worse)\n";
+    }
     s += &line("base:", &res.base);
     for p in &res.perturbed {
         let label = format!("{} {:+.0}%:", p.parameter, 100.0 * (p.factor - 1.0));
