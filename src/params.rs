@@ -1169,10 +1169,10 @@ pub fn offset_kurtosis(offsets: &[Option<f64>]) -> f64 {
 /// offset is the vertex's own noise less the mean of its neighbours', so two neighbours of
 /// valence six share −1/6 of each one's noise and 1/36 of their two common neighbours', a
 /// correlation of −0.24. The surface's own shape (its curvature, its detail, its creases)
-/// changes little from one vertex to the next and makes them agree. Gaussian noise read
-/// −0.24 on a noisy sphere, under σ = 0.1 at most 0.22 (a coarse ant); the clean meshes at
-/// hand read 0.31–0.88 ([`CLEAN_COHERENCE`]). 0 where fewer than two offsets are read or they
-/// do not vary.
+/// changes little from one vertex to the next and makes them agree. A sphere under Gaussian
+/// noise reads −0.23 to −0.24, every input under the noise at most 0.28, the clean
+/// meshes at hand 0.31–0.88 ([`CLEAN_COHERENCE`]). 0 where fewer than two edges are read or
+/// the offsets do not vary.
 pub fn offset_coherence(edges: &[[u32; 2]], offsets: &[Option<f64>]) -> f64 {
     let pairs = || {
         edges.iter().filter_map(|&[a, b]| {
