@@ -832,17 +832,22 @@ fn base_report(problem: &Problem, opts: &DenoiseOptions) -> DenoiseReport {
 }
 
 /// Whether a run leaves `problem` as it is ([`DenoiseOptions::leave_clean`]): α and r both
-/// left to the rule, and the input reads clean; a shape of planes (flatness 0.5 and up) only
-/// where some of its vertices stand exactly on planes too ([`crate::params::exactly_unmoved`]).
-/// There the creases make the offsets agree whatever faint noise does on the planes, and the
-/// filter flattens the planes again: fandisk under σ = 0.02 reads 0.31, and its output is
-/// 0.81° from an input at 2.24°; clean, it reads 0.32 with 3,347 of its 6,475 vertices exact.
+/// left to the rule, and the input reads clean. A shape of planes (flatness 0.5 and up) with
+/// planes to flatten (from [`crate::params::PLANE_READ_SHARE_FULL`] of its area off the crease
+/// bands, [`crate::params::planes_off_creases`]) reads clean only where some of its vertices
+/// stand exactly on planes too ([`crate::params::exactly_unmoved`]). There the creases make
+/// the offsets agree whatever faint noise does on the planes, and the filter flattens the
+/// planes again: fandisk under σ = 0.02 reads 0.31, and its output is 0.81° from an input at
+/// 2.24°; clean, it reads 0.32 with 3,347 of its 6,475 vertices exact. A coarse shape whose
+/// faces all meet at creases has no planes to flatten (the 486-vertex ant: none of its area
+/// off the bands, 12.6° → 26.5° under σ = 0.02), and the reading decides alone.
 pub fn leaves_clean(problem: &Problem, opts: &DenoiseOptions) -> bool {
     opts.leave_clean
         && opts.alpha.is_none()
         && opts.r.is_none()
         && problem.estimate.reads_clean()
         && (problem.estimate.flatness < 0.5
+            || !has_planes_to_flatten(problem)
             || crate::params::exactly_unmoved(
                 &problem.topology,
                 &problem.faces,
@@ -850,6 +855,14 @@ pub fn leaves_clean(problem: &Problem, opts: &DenoiseOptions) -> bool {
                 &problem.geometry.normals,
             )
             .contains(&true))
+}
+
+/// Whether the input has planes for the filter to flatten: at least
+/// [`crate::params::PLANE_READ_SHARE_FULL`] of its area off the crease bands
+/// ([`crate::params::planes_off_creases`]), as the first output's planes are read.
+pub fn has_planes_to_flatten(problem: &Problem) -> bool {
+    crate::params::planes_off_creases(&problem.topology, &problem.geometry).read_share
+        >= crate::params::PLANE_READ_SHARE_FULL
 }
 
 /// The input as it is, where it reads clean ([`leaves_clean`]): its positions and normals,

@@ -2350,3 +2350,16 @@ fn a_shape_of_planes_reads_clean_only_where_some_vertices_stand_exactly_on_plane
     assert!(out.report.reads_clean.is_none());
     assert_ne!(out.positions, faint.positions);
 }
+
+#[test]
+fn a_coarse_shape_whose_faces_all_meet_at_creases_has_no_planes_to_flatten() {
+    // One cell a side: every face of the cube touches a crease, so none of its area is off
+    // the crease bands, and a shape of planes reads clean by its offsets alone there (README
+    // "Nearly clean inputs": the 486-vertex ant). Finer, its faces are mostly plane.
+    let has = |mesh: &Mesh| {
+        tvdenoise::denoise::has_planes_to_flatten(&Problem::new(mesh, "test").expect("problem"))
+    };
+    assert!(!has(&generate::cube(1)));
+    assert!(has(&generate::cube(8)));
+    assert!(has(&generate::lens(1.0 / 24.0)));
+}
