@@ -98,6 +98,8 @@ fn eval_writes_reports_and_improves_on_the_noise() {
         "{md}"
     );
     assert_eq!(json["summary"]["coarse"], 2);
+    // Noisy cubes do not read clean: none was left as it is.
+    assert_eq!(json["summary"]["left_clean"], 0);
     assert_eq!(json["summary"]["with_peer"], 0);
     // Without --stability the report has no such figures.
     assert!(json["summary"]["stability_checked"].is_null());

@@ -80,6 +80,9 @@ struct RunSummary {
     process_seconds: f64,
     /// The child's `coarse` ([`tvdenoise::DenoiseReport::coarse`]).
     coarse: bool,
+    /// The child's `reads_clean` ([`tvdenoise::DenoiseReport::reads_clean`]): the input was
+    /// left as it is.
+    reads_clean: Option<f64>,
 }
 
 /// What a `stability --json` child printed (the fields the report uses).
@@ -166,6 +169,9 @@ struct Summary {
     /// better than their noisy input.
     coarse: usize,
     coarse_better_than_noisy: usize,
+    /// Inputs that read clean and were left as they are (each its own input, so not better
+    /// than it).
+    left_clean: usize,
     /// Inputs that have a tuned peer in `NOTES.md` (none in a generated folder).
     with_peer: usize,
     beats_peer: usize,
@@ -550,9 +556,13 @@ fn markdown(rep: &EvalReport, bench_svg: Option<&str>, bench: Option<&ScalingRep
             rep.summary.coarse_better_than_noisy
         )
     };
+    let clean = match rep.summary.left_clean {
+        0 => String::new(),
+        n => format!("; {n} read clean and were left as they are"),
+    };
     let _ = writeln!(
         s,
-        "\n**Summary**: better than the noisy input on {}/{}{coarse}; {peers}.\n",
+        "\n**Summary**: better than the noisy input on {}/{}{coarse}{clean}; {peers}.\n",
         rep.summary.better_than_noisy, rep.summary.inputs,
     );
     if let (Some(checked), Some(stable)) = (rep.summary.stability_checked, rep.summary.stable) {
@@ -985,6 +995,10 @@ pub fn run(args: Args) -> Result<()> {
         better_than_noisy: ok.iter().filter(better).count(),
         coarse: coarse.len(),
         coarse_better_than_noisy: coarse.iter().filter(better).count(),
+        left_clean: ok
+            .iter()
+            .filter(|r| r.denoise.as_ref().is_some_and(|d| d.reads_clean.is_some()))
+            .count(),
         with_peer: ratios.len(),
         beats_peer: ratios.iter().filter(|&&q| q < 1.0).count(),
         geomean_ratio_to_peer: (!ratios.is_empty())
