@@ -722,8 +722,8 @@ pub fn run(
     gpu: Option<&crate::gpu::GpuContext>,
     progress: &mut dyn FnMut(usize),
 ) -> Result<Denoised> {
-    opts.validate()?;
     if leaves_clean(problem, opts) {
+        opts.validate()?;
         return Ok(left_clean(problem, opts));
     }
     let Some(mode) = crate::holdout::applies(problem, opts) else {
