@@ -107,7 +107,7 @@ fn a_coarse_input_is_flagged_where_its_parameters_were_estimated() {
         "{text}"
     );
     // 64 vertices are held out by the check: the caution gives the record of its size band.
-    assert!(text.contains("12 of the 216 such inputs"), "{text}");
+    assert!(text.contains("11 of the 216 such inputs"), "{text}");
     assert!(!text.contains("cannot test them"), "{text}");
     let v: serde_json::Value = serde_json::from_str(&run(&[], true)).unwrap();
     assert_eq!(v["coarse"], true);

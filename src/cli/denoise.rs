@@ -503,7 +503,7 @@ fn coarse_caution(r: &tvdenoise::DenoiseReport) -> String {
     // tests the rule's α and r, and such inputs fail six times as often as the others.
     let min = tvdenoise::holdout::HOLDOUT_MIN_VERTICES;
     let record = if !r.parts.is_empty() {
-        ": on the project's generated meshes 25 of the 248 such inputs came out worse than they \
+        ": on the project's generated meshes 24 of the 248 such inputs came out worse than they \
          went in"
             .to_string()
     } else if r.holdout.is_none() && r.n_vertices < min {
@@ -513,7 +513,7 @@ fn coarse_caution(r: &tvdenoise::DenoiseReport) -> String {
         )
     } else {
         format!(
-            ": on the project's generated meshes 12 of the 216 such inputs ({min} to {} vertices) \
+            ": on the project's generated meshes 11 of the 216 such inputs ({min} to {} vertices) \
              came out worse than they went in",
             limit - 1
         )
