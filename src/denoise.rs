@@ -599,6 +599,15 @@ pub struct DenoiseReport {
     /// [`crate::params::Estimate::offset_coherence`]. Nothing was filtered, and the output's
     /// positions are the input's.
     pub reads_clean: Option<f64>,
+    /// Where the input read clean: [`crate::params::offset_coherence`] of the filter's output
+    /// ([`output_coherence`]). Where it takes away under [`crate::params::CLEAN_AGREEMENT_GAIN`]
+    /// of the input's disagreement ([`crate::params::agreement_gain`]) the input is left as it
+    /// is ([`DenoiseReport::reads_clean`]); from it up the filter took away noise, and its
+    /// output stays.
+    pub filtered_coherence: Option<f64>,
+    /// Where the input read clean and was left as it is: the seconds of the filter's run
+    /// whose output was read ([`DenoiseReport::filtered_coherence`]).
+    pub clean_check_seconds: Option<f64>,
     /// Whether α / r came from the estimate (true) or the user (false).
     pub alpha_estimated: bool,
     pub r_estimated: bool,
@@ -712,8 +721,10 @@ pub fn denoise(mesh: &Mesh, opts: &DenoiseOptions) -> Result<Mesh> {
 /// Runs the method on a prepared problem. `gpu` is the device to use for the GPU backend
 /// (one is opened when `None`); `progress(k)` is called after each ALM iteration.
 ///
-/// With α and r both estimated, an input that reads clean is left as it is
-/// ([`DenoiseOptions::leave_clean`]); elsewhere the rule's run is followed by the hold-out check
+/// With α and r both estimated, an input that reads clean ([`leaves_clean`]) is left as it is
+/// ([`DenoiseOptions::leave_clean`]) where the filter's output, read the same way
+/// ([`output_coherence`]), takes away under [`crate::params::CLEAN_AGREEMENT_GAIN`] of its
+/// disagreement; elsewhere the rule's run is followed by the hold-out check
 /// ([`crate::holdout`]) where it applies; where it takes another candidate, the method runs
 /// again with that α and r (as if given), and [`DenoiseReport::holdout`] says so.
 pub fn run(
@@ -722,10 +733,50 @@ pub fn run(
     gpu: Option<&crate::gpu::GpuContext>,
     progress: &mut dyn FnMut(usize),
 ) -> Result<Denoised> {
-    if leaves_clean(problem, opts) {
-        opts.validate()?;
-        return Ok(left_clean(problem, opts));
+    if !leaves_clean(problem, opts) {
+        return run_filtered(problem, opts, gpu, progress);
     }
+    // The filter's output tells what it took away: where neighbours' offsets agree far more
+    // after it than before, it took away what made them disagree, noise, and its output
+    // stays; where they agree about as much, it took the surface's own shape.
+    let t0 = Instant::now();
+    let filtered = run_filtered(problem, opts, gpu, progress)?;
+    let after = output_coherence(problem, &filtered.positions);
+    let gain = crate::params::agreement_gain(problem.estimate.offset_coherence, after);
+    if gain >= crate::params::CLEAN_AGREEMENT_GAIN {
+        let mut filtered = filtered;
+        filtered.report.filtered_coherence = Some(after);
+        return Ok(filtered);
+    }
+    let mut left = left_clean(problem, opts);
+    left.report.filtered_coherence = Some(after);
+    left.report.clean_check_seconds = Some(t0.elapsed().as_secs_f64());
+    Ok(left)
+}
+
+/// [`crate::params::offset_coherence`] of `positions` on the problem's connectivity, read
+/// along their own vertex normals as [`Problem::new`] reads the input's.
+pub fn output_coherence(problem: &Problem, positions: &[V3]) -> f64 {
+    let geometry = Geometry::new(&problem.topology, positions, &problem.faces);
+    crate::params::offset_coherence(
+        &problem.topology.edges,
+        &crate::params::umbrella_offsets(
+            &problem.topology,
+            positions,
+            &problem.faces,
+            &geometry.areas,
+            &geometry.normals,
+        ),
+    )
+}
+
+/// [`run`] past the clean test: the rule's run and, where it applies, the hold-out check.
+fn run_filtered(
+    problem: &Problem,
+    opts: &DenoiseOptions,
+    gpu: Option<&crate::gpu::GpuContext>,
+    progress: &mut dyn FnMut(usize),
+) -> Result<Denoised> {
     let Some(mode) = crate::holdout::applies(problem, opts) else {
         return run_rule(problem, opts, gpu, progress);
     };
@@ -831,8 +882,8 @@ fn base_report(problem: &Problem, opts: &DenoiseOptions) -> DenoiseReport {
     }
 }
 
-/// Whether a run leaves `problem` as it is ([`DenoiseOptions::leave_clean`]): α and r both
-/// left to the rule, and the input reads clean. A shape of planes (flatness 0.5 and up) with
+/// Whether a run may leave `problem` as it is ([`DenoiseOptions::leave_clean`]; [`run`] reads
+/// the filter's output first): α and r both left to the rule, and the input reads clean. A shape of planes (flatness 0.5 and up) with
 /// planes to flatten (from [`crate::params::PLANE_READ_SHARE_FULL`] of its area off the crease
 /// bands, [`crate::params::planes_off_creases`]) reads clean only where some of its vertices
 /// stand exactly on planes too ([`crate::params::exactly_unmoved`]). There the creases make
@@ -840,14 +891,24 @@ fn base_report(problem: &Problem, opts: &DenoiseOptions) -> DenoiseReport {
 /// planes again: fandisk under σ = 0.02 reads 0.31, and its output is 0.81° from an input at
 /// 2.24°; clean, it reads 0.32 with 3,347 of its 6,475 vertices exact. A coarse shape whose
 /// faces all meet at creases has no planes to flatten (the 486-vertex ant: none of its area
-/// off the bands, 12.6° → 26.5° under σ = 0.02), and the reading decides alone.
+/// off the bands, 12.6° → 26.5° under σ = 0.02), and there it reads clean from the lower
+/// bound [`crate::params::CLEAN_COHERENCE_CREASED`]: every edge of it is a jump, which the
+/// filter can only wear down.
 pub fn leaves_clean(problem: &Problem, opts: &DenoiseOptions) -> bool {
-    opts.leave_clean
-        && opts.alpha.is_none()
-        && opts.r.is_none()
-        && problem.estimate.reads_clean()
-        && (problem.estimate.flatness < 0.5
-            || !has_planes_to_flatten(problem)
+    let e = &problem.estimate;
+    if !opts.leave_clean
+        || opts.alpha.is_some()
+        || opts.r.is_some()
+        || e.offset_coherence <= crate::params::CLEAN_COHERENCE_CREASED
+    {
+        return false;
+    }
+    // Every face at a crease: nothing for the filter to flatten, and a lower reading suffices.
+    if !has_planes_to_flatten(problem) {
+        return true;
+    }
+    e.reads_clean()
+        && (e.flatness < 0.5
             || crate::params::exactly_unmoved(
                 &problem.topology,
                 &problem.faces,

@@ -1204,6 +1204,42 @@ pub fn offset_coherence(edges: &[[u32; 2]], offsets: &[Option<f64>]) -> f64 {
 /// 525 inputs) at most 0.28 (a coarse ant with 5% moved); the 12 clean meshes at hand 0.31–0.88.
 pub const CLEAN_COHERENCE: f64 = 0.3;
 
+/// An input with no planes to flatten, its faces all meeting at creases
+/// ([`crate::denoise::has_planes_to_flatten`] false), reads clean from this
+/// [`offset_coherence`] up, not [`CLEAN_COHERENCE`]: every edge of such a mesh is a jump, and
+/// the filter there has nothing to flatten, only the shape to wear down. Measured on the 525
+/// inputs under the noise: 264 have no planes to flatten, nearly all under heavy
+/// noise, whose crease bands cover every face (the generated shapes under 130 vertices, the
+/// coarse ant). Of the 216 of them evaluated, 11 read over 0.05 and the filter made 8 of them
+/// worse than their input (the 486-vertex ant with 5% moved 4.32° → 24.61°, a 28-vertex scan
+/// with 5% moved 1.62° → 5.75°), the other 3 better by 5–10%. Under the bound they read 0.08
+/// at most, and the rest under 0.04; over it 0.14 at least. A noisy coarse torus can read over
+/// it too: there the filter's output agrees far more ([`CLEAN_AGREEMENT_GAIN`]), and stays.
+pub const CLEAN_COHERENCE_CREASED: f64 = 0.1;
+
+/// How much of an input's disagreement, `1 −` its [`offset_coherence`] `before`, an output
+/// that reads `after` took away: `(after − before) / (1 − before)`, 0 where there was none.
+pub fn agreement_gain(before: f64, after: f64) -> f64 {
+    if before < 1.0 {
+        (after - before) / (1.0 - before)
+    } else {
+        0.0
+    }
+}
+
+/// An input that reads clean is left as it is only where the filter's output takes away under
+/// this share of its disagreement ([`agreement_gain`], [`crate::denoise::run`]). Noise is what
+/// makes neighbours disagree, so where the filter took it away, its output's offsets agree
+/// far more than the input's; where it took the surface's own shape, about as much. Measured
+/// on the 60 inputs of the sets that read clean (the clean meshes at hand, as they are and
+/// under σ = 0.02 / 0.05, the few impulses, the coarse ant and scan and torus of the
+/// generated set, 54 grid tori made by hand; README "Nearly clean inputs"): of the 52 under
+/// 0.3 the filter made 39 worse (the 12 clean ones among them, the ant with 5% moved 4.3° →
+/// 24.6° at 0.08) and 13 better by at most 24% (a 36-vertex torus under σ = 0.2, at 0.22); it
+/// made all 8 over it better, by 12–69% (bunny with 1% moved at 0.34, 0.737° → 0.648°; a
+/// 144-vertex torus under σ = 0.1 at 0.81, 14.8° → 4.8°).
+pub const CLEAN_AGREEMENT_GAIN: f64 = 0.3;
+
 /// Sparse impulsive noise on a smooth shape with detail at the impulses' scale: an input that
 /// reads neither impulsive nor spiky by its spike share reads [`Estimate::spiky`] where its
 /// [`offset_kurtosis`] is over this, on a smooth shape (flatness under ½), and its unmoved

@@ -90,7 +90,8 @@ fn a_coarse_input_is_flagged_where_its_parameters_were_estimated() {
         };
         add_noise(&clean, &options).unwrap()
     };
-    let noisy = noisy_torus(8, 8, 0.2);
+    // σ = 0.3: under σ = 0.2 this torus reads clean (README "Nearly clean inputs").
+    let noisy = noisy_torus(8, 8, 0.3);
     let input = tmp("coarse_torus.obj");
     let out = tmp("coarse_torus_out.obj");
     for p in [&input, &out] {
@@ -118,7 +119,7 @@ fn a_coarse_input_is_flagged_where_its_parameters_were_estimated() {
     assert_eq!(v["coarse"], false);
     // A torus of 6 × 4 = 24 vertices is under the hold-out check's minimum: the caution says
     // that nothing tested its α and r.
-    let noisy = noisy_torus(6, 4, 0.1);
+    let noisy = noisy_torus(6, 4, 0.3);
     assert!(noisy.n_vertices() < tvdenoise::holdout::HOLDOUT_MIN_VERTICES);
     std::fs::remove_file(&input).unwrap();
     write_mesh(&input, &noisy, &WriteOptions::default()).unwrap();

@@ -2363,3 +2363,62 @@ fn a_coarse_shape_whose_faces_all_meet_at_creases_has_no_planes_to_flatten() {
     assert!(has(&generate::cube(8)));
     assert!(has(&generate::lens(1.0 / 24.0)));
 }
+
+#[test]
+fn a_noisy_coarse_torus_that_reads_clean_is_filtered_where_its_output_reads_far_more_alike() {
+    // A 12 × 12 torus of tube 0.4 under σ = 0.1: its curvature outweighs the noise in its
+    // offsets, which read clean, but the noise tilts its normals by about 15°. The filter's
+    // output reads far more alike than the input: it took away noise, and its output stays
+    // (README "Nearly clean inputs": 14.8° → 4.8°).
+    let clean = generate::torus(12, 12, 0.4);
+    let input = noisy(&clean, 0.1, NoiseMode::Normal, 5);
+    let e = estimate(&input);
+    assert!(e.reads_clean(), "{}", e.offset_coherence);
+    let out = run_on(&input, &tvdenoise::DenoiseOptions::default());
+    assert!(out.report.reads_clean.is_none());
+    let after = out.report.filtered_coherence.expect("read on the output");
+    assert!(
+        params::agreement_gain(e.offset_coherence, after) >= params::CLEAN_AGREEMENT_GAIN,
+        "{} -> {after}",
+        e.offset_coherence
+    );
+    let (before, now) = (msae_deg_of(&input, &clean), msae_deg(out, &input, &clean));
+    assert!(now < 0.5 * before, "{before} deg -> {now} deg");
+}
+
+#[test]
+fn a_shape_with_no_planes_to_flatten_reads_clean_from_the_lower_bound() {
+    // A 98-vertex bumpy sphere, bumps a few edges wide: every face meets its neighbours at a
+    // crease. With 5% of its vertices moved it reads between the two bounds, and the filter
+    // wears its bumps down: 3.0° → 9.9° (README "Nearly clean inputs"). It is left as it is.
+    let clean = generate::bumpy_sphere(4, 0.3, 2.0);
+    let input = impulsive(&clean, 0.05, 1);
+    let problem = Problem::new(&input, "test").expect("problem");
+    let c = problem.estimate.offset_coherence;
+    assert!(
+        c > params::CLEAN_COHERENCE_CREASED && !problem.estimate.reads_clean(),
+        "{c}"
+    );
+    assert!(!tvdenoise::denoise::has_planes_to_flatten(&problem));
+    let opts = tvdenoise::DenoiseOptions::default();
+    let left = run_on(&input, &opts);
+    assert_eq!(left.positions, input.positions, "the output is the input");
+    assert_eq!(left.report.reads_clean, Some(c));
+    let filtered = run_on(
+        &input,
+        &tvdenoise::DenoiseOptions {
+            leave_clean: false,
+            ..opts.clone()
+        },
+    );
+    let (before, after) = (
+        msae_deg_of(&input, &clean),
+        msae_deg(filtered, &input, &clean),
+    );
+    assert!(after > before, "filtered: {before} deg -> {after} deg");
+    // Under the Gaussian noise the same shape reads under the lower bound: filtered.
+    let heavy = noisy(&clean, 0.2, NoiseMode::Normal, 1);
+    let out = run_on(&heavy, &opts);
+    assert!(out.report.reads_clean.is_none());
+    assert!(msae_deg(out, &heavy, &clean) < msae_deg_of(&heavy, &clean));
+}

@@ -443,9 +443,12 @@ fn print_summary(s: &Summary) {
             g.vertex_readbacks
         );
     }
-    let holdout = r.holdout.as_ref().map_or(String::new(), |h| {
+    let mut holdout = r.holdout.as_ref().map_or(String::new(), |h| {
         format!(", hold-out check {:.3} s", h.seconds)
     });
+    if let Some(t) = r.clean_check_seconds {
+        holdout.push_str(&format!(", clean check (the filter's run, read) {t:.3} s"));
+    }
     println!(
         "time: read {:.3} s, prepare {:.3} s, setup {:.3} s, filter {:.3} s, vertex update ({} iterations) {:.3} s{holdout}, write {:.3} s, total {:.3} s",
         s.read_seconds, r.prepare_seconds, r.setup_seconds, r.filter_seconds, r.vertex_iterations, r.vertex_seconds, s.write_seconds, s.total_seconds
@@ -542,16 +545,42 @@ fn curved_search(r: &tvdenoise::DenoiseReport) -> String {
     )
 }
 
+/// Which bound a clean reading `c` is over, in words ([`tvdenoise::denoise::leaves_clean`]).
+fn clean_bound(c: f64) -> String {
+    if c > tvdenoise::params::CLEAN_COHERENCE {
+        format!("over {}", tvdenoise::params::CLEAN_COHERENCE)
+    } else {
+        format!(
+            "over {}, where all its faces meet at creases and the filter has no planes to flatten",
+            tvdenoise::params::CLEAN_COHERENCE_CREASED
+        )
+    }
+}
+
 /// The summary's lines of the decisions read on a run's outputs (restarts, kept vertices,
 /// the noise's kind), for the final run and, where the hold-out check took another α and r,
 /// the rule's own ([`tvdenoise::DenoiseReport::rule`]).
 fn decisions(r: &tvdenoise::DenoiseReport) -> Vec<String> {
     let mut out = Vec::new();
-    if let Some(c) = r.reads_clean {
-        out.push(format!(
-            "clean: neighbouring vertices' offsets from their neighbours' mean agree (correlation {c:.2}, over {}; noise makes them disagree, about -0.24), as the surface's own shape makes them: the input reads clean, and the output is the input, nothing filtered. To filter it anyway give --denoise-clean, or --alpha and --r",
-            tvdenoise::params::CLEAN_COHERENCE
-        ));
+    let gain = tvdenoise::params::CLEAN_AGREEMENT_GAIN;
+    let before = r.estimate.as_ref().map_or(0.0, |e| e.offset_coherence);
+    match (r.reads_clean, r.filtered_coherence) {
+        (Some(c), after) => out.push(format!(
+            "clean: neighbouring vertices' offsets from their neighbours' mean agree (correlation {c:.2}, {}; noise makes them disagree, about -0.24), as the surface's own shape makes them{}: the input reads clean, and the output is the input, nothing filtered. To filter it anyway give --denoise-clean, or --alpha and --r",
+            clean_bound(c),
+            after.map_or(String::new(), |a| format!(
+                ", and the filter's output agrees little more ({a:.2}: {:.0}% of the disagreement taken away, under {:.0}%; what it would take is the surface's own)",
+                100.0 * tvdenoise::params::agreement_gain(c, a),
+                100.0 * gain
+            ))
+        )),
+        (None, Some(after)) => out.push(format!(
+            "clean: neighbouring vertices' offsets from their neighbours' mean agree (correlation {before:.2}, {}), as a clean surface's do, but the filter's output agrees far more ({after:.2}: {:.0}% of the disagreement taken away, {:.0}% or more): what it took away was noise, so the output is the filter's",
+            clean_bound(before),
+            100.0 * tvdenoise::params::agreement_gain(before, after),
+            100.0 * gain
+        )),
+        (None, None) => {}
     }
     if let Some(c) = r.curved_share {
         out.push(format!(
