@@ -286,9 +286,9 @@ pub const SPIKY_SHARE_FINE: f64 = 0.0037;
 /// the default's readings of the noise and the shape (the normal spread's histogram, the
 /// height-noise medians, the spike share, the hold-out check's held-out vertices) rest on too
 /// few vertices to be sure. Measured on the 384 inputs of `tvdenoise generate-set` (seed 11):
-/// of the 248 under 1,000 vertices (14–866), 24 came out worse than their input (19 of the 96
+/// of the 248 under 1,000 vertices (14–866), 22 came out worse than their input (17 of the 96
 /// under 100 vertices; 27 before the offsets' kurtosis read two of them spiky,
-/// [`SPIKY_KURTOSIS`]); of the 136 from 1,025 to 9,086 vertices none did, nor did any of the
+/// [`SPIKY_KURTOSIS`], and 24 before two read clean, [`CLEAN_COHERENCE_CREASED`]); of the 136 from 1,025 to 9,086 vertices none did, nor did any of the
 /// 21 of `../shared/data` or the 40 made from the five meshes outside (1.9k–28k vertices).
 /// Detail near the sampling limit is another matter, which no vertex count marks: bumpy
 /// spheres with bumps under four edges wide, under low noise, came out worse than their input

@@ -503,16 +503,16 @@ fn coarse_caution(r: &tvdenoise::DenoiseReport) -> String {
     };
     // The record of the input's size band on the generated set (README "Evaluation and
     // benchmark", where the caution is measured): under the hold-out check's minimum nothing
-    // tests the rule's α and r, and such inputs fail six times as often as the others.
+    // tests the rule's α and r, and such inputs fail seven times as often as the others.
     let min = tvdenoise::holdout::HOLDOUT_MIN_VERTICES;
     let record = if !r.parts.is_empty() {
-        ": on the project's generated meshes 24 of the 248 such inputs came out worse than they \
+        ": on the project's generated meshes 22 of the 248 such inputs came out worse than they \
          went in"
             .to_string()
     } else if r.holdout.is_none() && r.n_vertices < min {
         format!(
             ", and under {min} the hold-out check cannot test them: on the project's generated \
-             meshes 13 of the 32 such inputs came out worse than they went in"
+             meshes 11 of the 32 such inputs came out worse than they went in"
         )
     } else {
         format!(
