@@ -314,16 +314,7 @@ impl Problem {
         let offset_kurtosis = crate::params::offset_kurtosis(&offsets);
         // Read along the input's own vertex normals: the smoothed ones of a coarse mesh bend
         // its offsets with its neighbours' shape.
-        let offset_coherence = crate::params::offset_coherence(
-            &topology.edges,
-            &crate::params::umbrella_offsets(
-                &topology,
-                &positions,
-                &mesh.faces,
-                &geometry.areas,
-                &normals_in,
-            ),
-        );
+        let offset_coherence = coherence_along(&topology, &positions, &mesh.faces, &geometry);
         let residual = crate::params::detrended(&topology, &mesh.faces, &offsets);
         let (spike_count, spike_share) = crate::params::spike_count_and_share(
             &crate::params::spikes(&topology, &mesh.faces, &residual),
@@ -755,15 +746,26 @@ pub fn run(
 }
 
 /// [`crate::params::offset_coherence`] of `positions` on the problem's connectivity, read
-/// along their own vertex normals as [`Problem::new`] reads the input's.
+/// as [`Problem::new`] reads the input's.
 pub fn output_coherence(problem: &Problem, positions: &[V3]) -> f64 {
     let geometry = Geometry::new(&problem.topology, positions, &problem.faces);
+    coherence_along(&problem.topology, positions, &problem.faces, &geometry)
+}
+
+/// [`crate::params::offset_coherence`] of the umbrella offsets of `positions`, along their own
+/// vertex normals (from `geometry`'s face normals and areas).
+fn coherence_along(
+    topology: &Topology,
+    positions: &[V3],
+    faces: &[[u32; 3]],
+    geometry: &Geometry,
+) -> f64 {
     crate::params::offset_coherence(
-        &problem.topology.edges,
+        &topology.edges,
         &crate::params::umbrella_offsets(
-            &problem.topology,
+            topology,
             positions,
-            &problem.faces,
+            faces,
             &geometry.areas,
             &geometry.normals,
         ),
@@ -883,8 +885,8 @@ fn base_report(problem: &Problem, opts: &DenoiseOptions) -> DenoiseReport {
 }
 
 /// Whether a run may leave `problem` as it is ([`DenoiseOptions::leave_clean`]; [`run`] reads
-/// the filter's output first): α and r both left to the rule, and the input reads clean. A shape of planes (flatness 0.5 and up) with
-/// planes to flatten (from [`crate::params::PLANE_READ_SHARE_FULL`] of its area off the crease
+/// the filter's output first): α and r both left to the rule, and the input reads clean. A
+/// shape of planes (flatness 0.5 and up) with planes to flatten (from [`crate::params::PLANE_READ_SHARE_FULL`] of its area off the crease
 /// bands, [`crate::params::planes_off_creases`]) reads clean only where some of its vertices
 /// stand exactly on planes too ([`crate::params::exactly_unmoved`]). There the creases make
 /// the offsets agree whatever faint noise does on the planes, and the filter flattens the
