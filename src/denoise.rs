@@ -734,15 +734,15 @@ pub fn run(
     let filtered = run_filtered(problem, opts, gpu, progress)?;
     let after = output_coherence(problem, &filtered.positions);
     let gain = crate::params::agreement_gain(problem.estimate.offset_coherence, after);
-    if gain >= crate::params::CLEAN_AGREEMENT_GAIN {
-        let mut filtered = filtered;
-        filtered.report.filtered_coherence = Some(after);
-        return Ok(filtered);
-    }
-    let mut left = left_clean(problem, opts);
-    left.report.filtered_coherence = Some(after);
-    left.report.clean_check_seconds = Some(t0.elapsed().as_secs_f64());
-    Ok(left)
+    let mut out = if gain >= crate::params::CLEAN_AGREEMENT_GAIN {
+        filtered
+    } else {
+        let mut left = left_clean(problem, opts);
+        left.report.clean_check_seconds = Some(t0.elapsed().as_secs_f64());
+        left
+    };
+    out.report.filtered_coherence = Some(after);
+    Ok(out)
 }
 
 /// [`crate::params::offset_coherence`] of `positions` on the problem's connectivity, read
