@@ -811,6 +811,7 @@ fn run_filtered(
         rule.report.alpha,
         rule.report.r,
         mode,
+        crate::holdout::patch_use(problem, mode, &rule.report),
         &candidate_run,
     )?
     else {

@@ -62,7 +62,9 @@
 //! the vertices [`PATCH_AGREE_T`] below too, is taken first (bone, σ = 0.3: 6.13° → 4.72°, the
 //! oracle's 4.72°). Where the patches' filling took little but noise from the input
 //! ([`patch_detail`] under [`PATCH_DETAIL_RATIO`]) the vertices need not agree (the 56k-face
-//! bunny under σ = 0.2: 4.97° → 4.53°, oracle 4.45°).
+//! bunny under σ = 0.2: 4.97° → 4.53°, oracle 4.45°). On a piecewise-flat shape whose first
+//! output read mostly curved the patches only rank the candidates the vertices would take
+//! ([`PatchUse::Rank`]: the CAD airplane under σ = 0.2, 5.65° → 4.63°, oracle 4.59°).
 //!
 //! **Rounds.** Under Gaussian noise, where the grid takes another candidate, the grid is run
 //! again around it and scored against it, up to [`HOLDOUT_ROUNDS`] rounds: on coarse shapes
@@ -729,6 +731,44 @@ pub const PATCH_FILL_SWEEPS: usize = 20;
 /// against the rule's 1.11°.
 pub const PATCH_MAX_FLATNESS: f64 = 0.5;
 
+/// What the held-out patches' score does in the choice, under Gaussian noise.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub enum PatchUse {
+    /// No patches are held out (shapes of planes).
+    None,
+    /// A candidate the patches put clearly below the rule comes first
+    /// ([`Selection::choose_with`]; smooth shapes).
+    Choose,
+    /// The vertices' score alone says whether the rule's α and r are replaced; of the
+    /// candidates it would take, the patches' score picks the one (a piecewise-flat shape
+    /// whose first output is mostly curved: [`patch_use`]).
+    Rank,
+}
+
+/// What the check under Gaussian noise does with patches ([`hold_out_patches`]): on smooth
+/// shapes ([`PATCH_MAX_FLATNESS`]) they choose ([`PatchUse::Choose`]); on a piecewise-flat
+/// shape whose first output read mostly curved, so that the curved restart was taken
+/// ([`crate::denoise::DenoiseReport::curved_restart`]), they only rank
+/// ([`PatchUse::Rank`]): its surface is curved sides between few creases, as a smooth
+/// shape's is, and there the vertices' score reads positions, alike where the normals are
+/// not; the patches' filling rounds the creases, so they do not decide alone. Shapes of
+/// planes hold out none. The airplane of pymeshlab (10.8k faces, flatness 1.00, 79% of its
+/// first output curved) under σ = 0.2 along the normals: the vertices' three best scored
+/// 0.808–0.818 of the rule's, their E_v2 within 1% of each other, their MSAE 5.65°, 5.63°
+/// and 4.63°; the vertices alone took the first, the patches rank the third first (oracle
+/// 4.59°).
+pub fn patch_use(problem: &Problem, mode: Mode, rule: &crate::denoise::DenoiseReport) -> PatchUse {
+    if mode != Mode::Gaussian {
+        PatchUse::None
+    } else if problem.estimate.flatness < PATCH_MAX_FLATNESS {
+        PatchUse::Choose
+    } else if rule.curved_restart {
+        PatchUse::Rank
+    } else {
+        PatchUse::None
+    }
+}
+
 /// Patches are held out in folds (at most [`HOLDOUT_MAX_FOLDS`]) until this many are.
 pub const PATCH_TARGET: usize = 1000;
 
@@ -865,6 +905,8 @@ pub struct Selection {
     /// Patches held out ([`hold_out_patches`]; 0 where none were). Under impulsive noise, the
     /// held-out vertices, whose faces are scored on their normals as a patch's.
     pub patches: usize,
+    /// What the patches' score did in the choice under Gaussian noise ([`patch_use`]).
+    pub patch_use: PatchUse,
     /// [`patch_detail`] of the patches held out (`None` where none were): under
     /// [`PATCH_DETAIL_RATIO`] a candidate is taken on the patches' score without the
     /// vertices' agreeing.
@@ -940,22 +982,52 @@ impl Selection {
                 return i;
             }
         }
+        Self::by_vertices(candidates, held_out)
+            .min_by(|a, b| a.1.score.total_cmp(&b.1.score))
+            .map_or(0, |(i, _)| i)
+    }
+
+    /// The candidates other than the rule's that the vertices' score takes over it: under
+    /// `1 −` [`HOLDOUT_MARGIN`] of the rule's score and [`HOLDOUT_T`] standard errors below it
+    /// ([`HOLDOUT_T_FEW`] where under [`HOLDOUT_FEW`] vertices were `held_out`).
+    fn by_vertices(
+        candidates: &[Candidate],
+        held_out: usize,
+    ) -> impl Iterator<Item = (usize, &Candidate)> {
         let t_needed = if held_out < HOLDOUT_FEW {
             HOLDOUT_T_FEW
         } else {
             HOLDOUT_T
         };
-        candidates
+        let rule = candidates.first().map_or(f64::INFINITY, |c| c.score);
+        candidates.iter().enumerate().skip(1).filter(move |(_, c)| {
+            c.score.is_finite()
+                && (!rule.is_finite() || c.score < rule * (1.0 - HOLDOUT_MARGIN) && c.t < -t_needed)
+        })
+    }
+
+    /// The choice where the patches only rank ([`PatchUse::Rank`]): of the candidates the
+    /// vertices' score takes over the rule's, the vertices' best, unless another of them has
+    /// the best patch score and stands [`PATCH_T`] standard errors below the vertices' best on
+    /// the patches' paired differences (`patch_t(i, j)`, of candidate `i` against `j`); the
+    /// rule's where the vertices take none.
+    pub fn choose_ranked(
+        candidates: &[Candidate],
+        held_out: usize,
+        patch_t: impl Fn(usize, usize) -> f64,
+    ) -> usize {
+        let taken: Vec<(usize, &Candidate)> = Self::by_vertices(candidates, held_out).collect();
+        let Some(&(best, _)) = taken.iter().min_by(|a, b| a.1.score.total_cmp(&b.1.score)) else {
+            return 0;
+        };
+        let by_patches = taken
             .iter()
-            .enumerate()
-            .skip(1)
-            .filter(|(_, c)| {
-                c.score.is_finite()
-                    && (!rule.score.is_finite()
-                        || c.score < rule.score * (1.0 - HOLDOUT_MARGIN) && c.t < -t_needed)
-            })
-            .min_by(|a, b| a.1.score.total_cmp(&b.1.score))
-            .map_or(0, |(i, _)| i)
+            .filter_map(|&(i, c)| c.patch_score.filter(|s| s.is_finite()).map(|s| (i, s)))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        match by_patches {
+            Some((i, _)) if i != best && patch_t(i, best) < -PATCH_T => i,
+            _ => best,
+        }
     }
 }
 
@@ -986,7 +1058,7 @@ fn paired_t(errors: &[f64], rule: &[f64]) -> f64 {
 pub type CandidateRun = dyn Fn(&Problem, &DenoiseOptions) -> Result<(Vec<V3>, bool)> + Sync;
 
 /// Runs the check in `mode`: holds out vertices of `problem`'s input (in [`folds`] on small
-/// meshes), and under Gaussian noise on smooth shapes patches too ([`hold_out_patches`]),
+/// meshes), and under Gaussian noise where `patch_use` says patches too ([`hold_out_patches`]),
 /// denoises every held-out mesh at every candidate of the mode's grid around `alpha` and `r`
 /// (the rule's, after its restarts), each with `opts` but those, and scores them; under
 /// Gaussian noise, where a candidate is taken, the grid around it is run too, up to
@@ -1001,6 +1073,7 @@ pub fn select(
     alpha: f64,
     r: f64,
     mode: Mode,
+    patch_use: PatchUse,
     run: &CandidateRun,
 ) -> Result<Option<Selection>> {
     let start = std::time::Instant::now();
@@ -1045,7 +1118,7 @@ pub fn select(
     if folds.is_empty() {
         return Ok(None);
     }
-    let patch_folds = if mode == Mode::Gaussian && problem.estimate.flatness < PATCH_MAX_FLATNESS {
+    let patch_folds = if mode == Mode::Gaussian && patch_use != PatchUse::None {
         hold_out_patches(
             &problem.topology,
             &problem.faces,
@@ -1117,9 +1190,12 @@ pub fn select(
     // a vertices' mesh whether the output kept the unmoved vertices), `None` where that run
     // failed.
     type Errors = Option<(Vec<f64>, Vec<f64>, Option<bool>)>;
-    let evaluate = |factors: &[(f64, f64)]| -> Vec<Vec<Errors>> {
+    // Runs them on the held-out meshes in `on` only (the vertices' meshes come first, the
+    // patches' after: `0..n_folds`, `n_folds..meshes.len()`).
+    let evaluate = |factors: &[(f64, f64)], on: std::ops::Range<usize>| -> Vec<Vec<Errors>> {
+        let per = on.len();
         let pairs: Vec<(usize, usize)> = (0..factors.len())
-            .flat_map(|c| (0..meshes.len()).map(move |m| (c, m)))
+            .flat_map(|c| on.clone().map(move |m| (c, m)))
             .collect();
         let one = |&(c, m): &(usize, usize)| -> Errors {
             let (fa, fr) = factors[c];
@@ -1152,7 +1228,7 @@ pub fn select(
         let mut rows = Vec::with_capacity(factors.len());
         let mut it = flat.into_iter();
         for _ in 0..factors.len() {
-            rows.push(it.by_ref().take(meshes.len()).collect());
+            rows.push(it.by_ref().take(per).collect());
         }
         rows
     };
@@ -1175,13 +1251,20 @@ pub fn select(
         let k: Vec<bool> = row.iter().flatten().filter_map(|e| e.2).collect();
         !k.is_empty() && 2 * k.iter().filter(|&&b| b).count() >= k.len()
     };
-    // Every candidate scored, with its factors and errors (vertices', patches').
+    // Every candidate scored, with its factors and errors (vertices', patches'; the patches'
+    // `None` too where they were not run, [`PatchUse::Rank`]).
     struct CandidateErrors {
         factors: (f64, f64),
         vertices: Option<Vec<f64>>,
         patches: Option<Vec<f64>>,
+        patches_run: bool,
         kept: bool,
     }
+    let all = 0..meshes.len();
+    // Where the patches only rank, they run only on the candidates the vertices take (and
+    // on the base), after the vertices' meshes.
+    let lazy = patch_use == PatchUse::Rank;
+    let first_pass = if lazy { 0..n_folds } else { all.clone() };
     let mut scored: Vec<CandidateErrors> = Vec::new();
     let mut candidates: Vec<Candidate> = Vec::new();
     // The round's base: the rule's candidate, then the one the last round chose.
@@ -1213,11 +1296,12 @@ pub fn select(
             .copied()
             .filter(|&f| !scored.iter().any(|s| same(s.factors, f)))
             .collect();
-        for (f, row) in fresh.iter().zip(evaluate(&fresh)) {
+        for (f, row) in fresh.iter().zip(evaluate(&fresh, first_pass.clone())) {
             scored.push(CandidateErrors {
                 factors: *f,
                 vertices: gather(&row, false),
                 patches: gather(&row, true),
+                patches_run: !lazy,
                 kept: kept_on(&row),
             });
         }
@@ -1226,13 +1310,44 @@ pub fn select(
             .filter_map(|&f| scored.iter().position(|s| same(s.factors, f)))
             .collect();
         let base_v = scored[index[0]].vertices.clone().unwrap_or_default();
+        if lazy {
+            // The vertices' choices, and the base: their patches, where not run yet.
+            let by_vertex_score: Vec<Candidate> = index
+                .iter()
+                .map(|&i| {
+                    let (score, t) = score(&scored[i].vertices, &base_v);
+                    Candidate {
+                        alpha,
+                        r,
+                        score,
+                        t,
+                        patch_score: None,
+                        patch_t: None,
+                        round,
+                        kept: scored[i].kept,
+                    }
+                })
+                .collect();
+            let mut needed: Vec<usize> = std::iter::once(index[0])
+                .chain(Selection::by_vertices(&by_vertex_score, held_out).map(|(k, _)| index[k]))
+                .filter(|&i| !scored[i].patches_run)
+                .collect();
+            needed.dedup();
+            if needed.len() > 1 || needed.first().is_some_and(|&i| i != index[0]) {
+                let factors: Vec<(f64, f64)> = needed.iter().map(|&i| scored[i].factors).collect();
+                for (&i, row) in needed.iter().zip(evaluate(&factors, n_folds..meshes.len())) {
+                    scored[i].patches = gather(&row, true);
+                    scored[i].patches_run = true;
+                }
+            }
+        }
         let base_p = scored[index[0]].patches.clone().unwrap_or_default();
         let round_candidates: Vec<Candidate> = index
             .iter()
             .map(|&i| {
                 let s = &scored[i];
                 let (score_v, t) = score(&s.vertices, &base_v);
-                let (patch_score, patch_t) = if patches > 0 {
+                let (patch_score, patch_t) = if patches > 0 && s.patches_run {
                     let (ps, pt) = score(&s.patches, &base_p);
                     (Some(ps), Some(pt))
                 } else {
@@ -1254,8 +1369,16 @@ pub fn select(
             Mode::Gaussian => 0.0,
             Mode::Impulsive => IMPULSE_PATCH_MARGIN,
         };
-        let local =
-            Selection::choose_with(&round_candidates, held_out, patch_margin, vertices_agree);
+        let local = if patch_use == PatchUse::Rank {
+            Selection::choose_ranked(&round_candidates, held_out, |i, j| {
+                match (&scored[index[i]].patches, &scored[index[j]].patches) {
+                    (Some(a), Some(b)) => paired_t(a, b),
+                    _ => 0.0,
+                }
+            })
+        } else {
+            Selection::choose_with(&round_candidates, held_out, patch_margin, vertices_agree)
+        };
         // The report lists every round's candidates but its base (the one the round before
         // chose, listed there).
         let offset = candidates.len();
@@ -1275,6 +1398,7 @@ pub fn select(
         patch_detail: detail,
         folds: n_folds,
         patches,
+        patch_use,
         candidates,
         chosen,
         refused: false,
@@ -1547,6 +1671,49 @@ mod tests {
             Selection::choose(&[failed, p(0.98, -1.5, 0.9, -3.0)], 1000),
             0
         );
+    }
+
+    #[test]
+    fn where_the_patches_only_rank_the_vertices_say_whether_and_the_patches_which() {
+        let c = |score: f64, t: f64, patch: Option<f64>| Candidate {
+            alpha: 1.0,
+            r: 1.0,
+            score,
+            t,
+            patch_score: patch,
+            patch_t: patch.map(|_| -3.0),
+            round: 0,
+            kept: false,
+        };
+        let rule = c(1.0, 0.0, Some(1.0));
+        // The patches prefer a candidate the vertices do not take: the rule stays.
+        assert_eq!(
+            Selection::choose_ranked(&[rule, c(0.99, -1.0, Some(0.5))], 1000, |_, _| -9.0),
+            0
+        );
+        let apart = |_: usize, _: usize| -5.0;
+        let close = |_: usize, _: usize| -1.0;
+        // Of two the vertices take, the patches' better one where it stands clearly below
+        // the vertices' best on the patches; else the vertices' best.
+        let two = [rule, c(0.80, -9.0, Some(0.95)), c(0.90, -4.0, Some(0.85))];
+        assert_eq!(Selection::choose_ranked(&two, 1000, apart), 2);
+        assert_eq!(Selection::choose_ranked(&two, 1000, close), 1);
+        // Without patch scores (not run, or failed), the vertices' best.
+        assert_eq!(
+            Selection::choose_ranked(
+                &[rule, c(0.80, -9.0, None), c(0.90, -4.0, None)],
+                1000,
+                apart
+            ),
+            1
+        );
+        // Few held out: the vertices need more standard errors, as in `choose`.
+        assert_eq!(
+            Selection::choose_ranked(&[rule, c(0.80, -2.5, Some(0.5))], 50, apart),
+            0
+        );
+        assert_eq!(Selection::choose_ranked(&[rule], 1000, apart), 0);
+        assert_eq!(Selection::choose_ranked(&[], 1000, apart), 0);
     }
 
     #[test]

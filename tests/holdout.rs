@@ -3,7 +3,10 @@
 //! another candidate the output is better.
 
 use tvdenoise::denoise::{run, DenoiseOptions, Denoised, Problem};
-use tvdenoise::holdout::{Mode, HOLDOUT_FOLD_VERTICES, HOLDOUT_MIN_VERTICES};
+use tvdenoise::holdout::{
+    Candidate, Mode, PatchUse, Selection, HOLDOUT_FOLD_VERTICES, HOLDOUT_MARGIN,
+    HOLDOUT_MIN_VERTICES,
+};
 use tvdenoise::noise::{add_noise, NoiseMode, NoiseOptions};
 use tvdenoise::{generate, Mesh};
 
@@ -468,4 +471,60 @@ fn where_a_restart_replaced_the_rules_parameters_the_check_scores_the_rules_own_
     );
     eprintln!("cone, σ = 0.3: the restart's grid {a:.3}°, with the rule's own {b:.3}°");
     assert!(b < 0.85 * a, "checked {b:.3}° against the grid's {a:.3}°");
+}
+
+#[test]
+fn on_a_shape_read_piecewise_flat_and_mostly_curved_the_patches_rank_the_vertices_choices() {
+    // A 422-vertex UV sphere (`generate uv-sphere --n 15`) under isotropic σ = 0.3: its thin
+    // polar triangles read as a piecewise-flat shape, whose first output is mostly curved, so
+    // the curved restart is taken. The vertices' score takes three candidates within 0.5% of
+    // each other; the patches put one of them clearly below the vertices' best.
+    let clean = generate::uv_sphere(15);
+    let input = noisy(&clean, 0.3, NoiseMode::Isotropic, 1.0, 5);
+    let problem = Problem::new(&input, "uv sphere").expect("prepare");
+    let checked = denoise(&problem, true);
+    let h = checked.report.holdout.clone().expect("the check ran");
+    assert_eq!(h.mode, Mode::Gaussian);
+    assert_eq!(h.patch_use, PatchUse::Rank, "{h:?}");
+    let rule = checked
+        .report
+        .rule
+        .as_deref()
+        .expect("the rule's own report");
+    assert!(rule.curved_restart, "{rule:?}");
+    assert!(h.patches > 0, "{h:?}");
+    // The vertices alone, replayed on the same scores: their best of the first round's.
+    let first: Vec<_> = h
+        .candidates
+        .iter()
+        .copied()
+        .filter(|c| c.round == 0)
+        .map(|c| Candidate {
+            patch_score: None,
+            patch_t: None,
+            ..c
+        })
+        .collect();
+    let by_vertices = Selection::choose(&first, h.held_out);
+    assert_ne!(by_vertices, 0, "{h:?}");
+    let c = h.candidates[h.chosen];
+    let v = first[by_vertices];
+    assert!(
+        (c.alpha, c.r) != (v.alpha, v.r),
+        "the patches ranked the vertices' best first: {h:?}"
+    );
+    // Only candidates the vertices take are ranked: the chosen one is among them.
+    let rule_score = h.candidates[0].score;
+    assert!(c.score < rule_score * (1.0 - HOLDOUT_MARGIN), "{c:?}");
+    let (vertices, ranked) = (
+        msae_deg(denoise_at(&problem, v.alpha, v.r), &input, &clean),
+        msae_deg(checked, &input, &clean),
+    );
+    eprintln!(
+        "uv sphere, isotropic σ = 0.3: the vertices' choice {vertices:.3}°, ranked {ranked:.3}°"
+    );
+    assert!(
+        ranked < 0.97 * vertices,
+        "ranked {ranked:.3}° against the vertices' choice {vertices:.3}°"
+    );
 }

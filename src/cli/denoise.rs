@@ -343,6 +343,9 @@ fn print_summary(s: &Summary) {
             (0, _) => String::new(),
             (_, tvdenoise::holdout::Mode::Impulsive) => " (their faces scored too)".to_string(),
             (n, tvdenoise::holdout::Mode::Gaussian) => match h.patch_detail {
+                _ if h.patch_use == tvdenoise::holdout::PatchUse::Rank => {
+                    format!(" and {n} patches (a piecewise-flat shape read mostly curved: the vertices' score says whether, the patches' which)")
+                }
                 Some(d) => {
                     let limit = tvdenoise::holdout::PATCH_DETAIL_RATIO;
                     if tvdenoise::holdout::vertices_must_agree(Some(d)) {
