@@ -1260,11 +1260,10 @@ pub fn select(
         patches_run: bool,
         kept: bool,
     }
-    let all = 0..meshes.len();
     // Where the patches only rank, they run only on the candidates the vertices take (and
     // on the base), after the vertices' meshes.
     let lazy = patch_use == PatchUse::Rank;
-    let first_pass = if lazy { 0..n_folds } else { all.clone() };
+    let first_pass = if lazy { 0..n_folds } else { 0..meshes.len() };
     let mut scored: Vec<CandidateErrors> = Vec::new();
     let mut candidates: Vec<Candidate> = Vec::new();
     // The round's base: the rule's candidate, then the one the last round chose.
@@ -1309,62 +1308,50 @@ pub fn select(
             .iter()
             .filter_map(|&f| scored.iter().position(|s| same(s.factors, f)))
             .collect();
-        let base_v = scored[index[0]].vertices.clone().unwrap_or_default();
-        if lazy {
-            // The vertices' choices, and the base: their patches, where not run yet.
-            let by_vertex_score: Vec<Candidate> = index
+        // The round's candidates, scored against its base.
+        let round_of = |scored: &[CandidateErrors]| -> Vec<Candidate> {
+            let base_v = scored[index[0]].vertices.clone().unwrap_or_default();
+            let base_p = scored[index[0]].patches.clone().unwrap_or_default();
+            index
                 .iter()
                 .map(|&i| {
-                    let (score, t) = score(&scored[i].vertices, &base_v);
+                    let s = &scored[i];
+                    let (score_v, t) = score(&s.vertices, &base_v);
+                    let (patch_score, patch_t) = if patches > 0 && s.patches_run {
+                        let (ps, pt) = score(&s.patches, &base_p);
+                        (Some(ps), Some(pt))
+                    } else {
+                        (None, None)
+                    };
                     Candidate {
-                        alpha,
-                        r,
-                        score,
+                        alpha: alpha * s.factors.0,
+                        r: r * s.factors.1,
+                        score: score_v,
                         t,
-                        patch_score: None,
-                        patch_t: None,
+                        patch_score,
+                        patch_t,
                         round,
-                        kept: scored[i].kept,
+                        kept: s.kept,
                     }
                 })
-                .collect();
-            let mut needed: Vec<usize> = std::iter::once(index[0])
-                .chain(Selection::by_vertices(&by_vertex_score, held_out).map(|(k, _)| index[k]))
+                .collect()
+        };
+        let mut round_candidates = round_of(&scored);
+        if lazy {
+            // The patches of the vertices' choices, and of the base, where not run yet.
+            let needed: Vec<usize> = std::iter::once(index[0])
+                .chain(Selection::by_vertices(&round_candidates, held_out).map(|(k, _)| index[k]))
                 .filter(|&i| !scored[i].patches_run)
                 .collect();
-            needed.dedup();
-            if needed.len() > 1 || needed.first().is_some_and(|&i| i != index[0]) {
+            if needed.iter().any(|&i| i != index[0]) {
                 let factors: Vec<(f64, f64)> = needed.iter().map(|&i| scored[i].factors).collect();
                 for (&i, row) in needed.iter().zip(evaluate(&factors, n_folds..meshes.len())) {
                     scored[i].patches = gather(&row, true);
                     scored[i].patches_run = true;
                 }
+                round_candidates = round_of(&scored);
             }
         }
-        let base_p = scored[index[0]].patches.clone().unwrap_or_default();
-        let round_candidates: Vec<Candidate> = index
-            .iter()
-            .map(|&i| {
-                let s = &scored[i];
-                let (score_v, t) = score(&s.vertices, &base_v);
-                let (patch_score, patch_t) = if patches > 0 && s.patches_run {
-                    let (ps, pt) = score(&s.patches, &base_p);
-                    (Some(ps), Some(pt))
-                } else {
-                    (None, None)
-                };
-                Candidate {
-                    alpha: alpha * s.factors.0,
-                    r: r * s.factors.1,
-                    score: score_v,
-                    t,
-                    patch_score,
-                    patch_t,
-                    round,
-                    kept: s.kept,
-                }
-            })
-            .collect();
         let patch_margin = match mode {
             Mode::Gaussian => 0.0,
             Mode::Impulsive => IMPULSE_PATCH_MARGIN,
